@@ -1,0 +1,53 @@
+# The library is one static library per stage over a shared core, so that a stage builds and is
+# tested on its own; `meshsal::meshsal` links them all (what a program that uses meshsal wants).
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+set(MESHSAL_MODULES "" CACHE INTERNAL "")
+# meshsal_add_module(<name> SOURCES ... [DEPENDS <module>...] [PRIVATE_LIBS ...])
+function(meshsal_add_module name)
+  cmake_parse_arguments(M "" "" "SOURCES;DEPENDS;PRIVATE_LIBS" ${ARGN})
+  set(target meshsal_${name})
+  add_library(${target} STATIC ${M_SOURCES})
+  add_library(meshsal::${name} ALIAS ${target})
+  target_include_directories(${target} PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_compile_definitions(${target} PRIVATE MESHSAL_VERSION="${PROJECT_VERSION}")
+  target_link_libraries(${target} PUBLIC OpenMeshCore
+    PRIVATE Eigen3::Eigen OpenMP::OpenMP_CXX ${M_PRIVATE_LIBS})
+  foreach(dep IN LISTS M_DEPENDS)
+    target_link_libraries(${target} PUBLIC meshsal_${dep})
+  endforeach()
+  set_target_properties(${target} PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME ${name})
+  meshsal_set_warnings(${target})
+  set(MESHSAL_MODULES ${MESHSAL_MODULES} ${target} CACHE INTERNAL "")
+endfunction()
+
+meshsal_add_module(core SOURCES src/io.cpp src/log.cpp src/properties.cpp src/geometry.cpp
+                                src/spatial.cpp)
+meshsal_add_module(export SOURCES src/colormap.cpp src/export.cpp DEPENDS core)
+meshsal_add_module(describe SOURCES src/describe.cpp DEPENDS core)
+# The descriptor's hot loops are written to vectorise: -O3 lets GCC do it, and without
+# -fno-trapping-math it will not turn float comparisons into selects (values do not change).
+set_source_files_properties(src/describe.cpp PROPERTIES COMPILE_OPTIONS "-O3;-fno-trapping-math")
+meshsal_add_module(render SOURCES src/render.cpp src/font5x7.cpp DEPENDS core export PRIVATE_LIBS PNG::PNG)
+
+add_library(meshsal INTERFACE)
+add_library(meshsal::meshsal ALIAS meshsal)
+target_link_libraries(meshsal INTERFACE ${MESHSAL_MODULES})
+
+install(TARGETS meshsal ${MESHSAL_MODULES} EXPORT meshsalTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/meshsal DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT meshsalTargets NAMESPACE meshsal:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/meshsal)
+configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/meshsalConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/meshsalConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/meshsal)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/meshsalConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/meshsalConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/meshsalConfigVersion.cmake
+              ${PROJECT_SOURCE_DIR}/cmake/FindCHOLMOD.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/meshsal)

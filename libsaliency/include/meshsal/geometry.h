@@ -1,0 +1,30 @@
+// meshsal/geometry.h: small geometric helpers shared by the stages.
+#pragma once
+
+#include <meshsal/mesh.h>
+
+#include <vector>
+
+namespace meshsal {
+
+/// The mesh's scale: the diagonal of its bounding box in its principal axes (eigenvectors of the
+/// covariance of the vertices that belong to a face; all vertices if none does). Unlike the
+/// axis-aligned box's diagonal it does not change when the mesh is rotated. Every stage that needs
+/// a length relative to the mesh uses this one. Returns 0 for a mesh with a single point.
+double mesh_scale(const Mesh& mesh);
+
+/// Unnormalised face normal (length = twice the face's area); zero for a degenerate face.
+Vec3 face_area_normal(const Mesh& mesh, Mesh::FaceHandle f);
+
+/// Per-vertex unit normals: the normalised sum of the incident faces' unnormalised normals
+/// (area-weighted). A vertex whose incident faces all have zero area, or that has none, gets the
+/// zero vector; `vertex_normals_valid` reports how many are non-zero.
+std::vector<Vec3> vertex_normals(const Mesh& mesh);
+
+/// Total surface area.
+double surface_area(const Mesh& mesh);
+
+/// Flat (n_faces x 3) vertex indices of the triangles.
+std::vector<int> triangle_indices(const Mesh& mesh);
+
+}  // namespace meshsal

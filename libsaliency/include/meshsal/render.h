@@ -1,0 +1,109 @@
+// meshsal/render.h: pictures of a mesh and one of its vertex properties, drawn headless to PNG.
+//
+// A software rasteriser (no display, GPU or windowing system): triangles are scan-converted with
+// integer edge functions on a fixed-point grid (1/256 pixel, so that triangles sharing an edge
+// leave no gaps), hidden surfaces are removed with a depth buffer, and colours are shaded with a
+// headlight: ambient + (1 - ambient)·|n·l| (two-sided, so that the inside of open meshes is lit),
+// with per-vertex colours and shading interpolated over each triangle (Gouraud, perspective
+// correct). Every view frames the same sphere (by default the mesh's bounding sphere), so that a
+// turntable keeps its scale from view to view.
+//
+// Colouring by `RenderOptions::property`:
+//   - a float (or double) property: its values through `map` over [range_min, range_max] (the
+//     finite values' range by default); non-finite values are drawn gray. A colour bar with the
+//     range and the property's name goes under the views.
+//   - `meshsal.seed` (int bit flags): foreground seeds red, background seeds blue, both purple,
+//     the rest light gray, with a key under the views.
+//   - any other int property (ids such as `meshsal.segment`, `meshsal.patch`):
+//     `distinct_id_colors`, so that ids that touch differ; each pixel takes its nearest vertex's
+//     colour (crisp borders); negative ids are gray.
+//   - "" (no property): a plain light-gray shaded surface.
+//
+// Output is deterministic: same mesh and options give the same bytes, whatever the thread count
+// (views are rendered in parallel, each into its own part of the image).
+#pragma once
+
+#include <meshsal/colormap.h>
+#include <meshsal/mesh.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace meshsal {
+
+/// Which direction of the mesh's coordinates points up in the pictures.
+enum class UpAxis { PosX, PosY, PosZ, NegX, NegY, NegZ };
+
+/// Parses "x", "y", "z", "-x", "-y", "-z" (also "+x"...); throws OptionError otherwise.
+UpAxis parse_up_axis(const std::string& name);
+
+/// Parses "white", "black", "gray", "#rrggbb", "rrggbb" or "r,g,b" (0..255); throws OptionError.
+RGB parse_color(const std::string& text);
+
+struct RenderOptions {
+  std::string property;              ///< vertex property to colour by; "" = plain shaded surface
+  ColorMap map = ColorMap::Viridis;  ///< colour map of a float property
+  double range_min = 0.0;            ///< value drawn with the map's low end (see range_max)
+  double range_max = 0.0;            ///< high end; range_min >= range_max: the finite values' range
+  int width = 1200;                  ///< image width in pixels, [16, 8192]
+  int height = 900;                  ///< image height in pixels, [16, 8192]
+  int views = 0;                     ///< 0: front back left right top oblique; [1, 64]: turntable
+  double azimuth = 0.0;              ///< first turntable view, degrees about up (0 front, 90 right)
+  double elevation = 20.0;           ///< turntable views' degrees above the horizon, [-90, 90]
+  double zoom = 1.0;                 ///< magnification of the framing, (0, 50]
+  bool orthographic = false;         ///< parallel projection instead of perspective
+  double fov = 30.0;                 ///< perspective angle across a cell's smaller side, [1, 120]
+  UpAxis up = UpAxis::PosY;          ///< the mesh's up direction (front camera on right x up)
+  RGB background = {255, 255, 255};  ///< background colour
+  bool colorbar = true;              ///< legend strip: colour bar and range, seed key or id count
+  bool labels = true;                ///< view names (grid) or azimuths (turntable) in the corners
+  double ambient = 0.25;             ///< share of the light that ignores orientation, [0, 1]
+  int supersample = 2;               ///< samples per pixel side, averaged (anti-aliasing), [1, 4]
+  Vec3 frame_center = Vec3(0, 0, 0); ///< centre of the framed sphere when frame_radius > 0
+  double frame_radius = 0.0;         ///< radius of the framed sphere; <= 0: the bounding sphere
+};
+
+/// An 8-bit RGB picture, rows top to bottom, 3 bytes per pixel.
+struct Image {
+  int width = 0;
+  int height = 0;
+  std::vector<std::uint8_t> rgb;
+  RGB pixel(int x, int y) const {
+    const std::size_t i = 3 * (static_cast<std::size_t>(y) * width + x);
+    return {rgb[i], rgb[i + 1], rgb[i + 2]};
+  }
+};
+
+struct PixelRect {
+  int x = 0, y = 0, width = 0, height = 0;
+};
+
+/// Where `render` puts things: one cell per view (row-major grid filling the area above the
+/// legend strip), and the colour bar (empty unless a float property is shown with `colorbar`).
+/// Within the bar, column i has colormap(map, i / (width - 1)).
+struct RenderLayout {
+  std::vector<PixelRect> views;
+  PixelRect legend;    ///< the strip under the views (empty without a legend)
+  PixelRect colorbar;  ///< the colour bar inside the legend
+};
+
+/// The layout `render` uses for these options (`property_is_float`: whether a colour bar is drawn).
+RenderLayout render_layout(const RenderOptions& options, bool property_is_float);
+
+/// Renders the mesh. Throws OptionError for options out of range, InputError for a mesh without
+/// faces or with non-finite points, and for a property that is absent (the message lists the
+/// vertex properties present) or not a number per vertex. Parts of the mesh behind a perspective
+/// camera (possible only with an explicit frame_radius) are not drawn.
+Image render(const Mesh& mesh, const RenderOptions& options = {});
+
+/// Writes the image as PNG ("-" = stdout), atomically (meshsal::write_atomically). Throws IOError.
+void write_png(const Image& image, const std::string& path);
+
+/// Reads an 8-bit PNG (any colour type, converted to RGB). Throws IOError.
+Image read_png(const std::string& path);
+
+/// Renders and writes in one call (what `meshsal-render` and `meshsal --render` do).
+void render_to_png(const Mesh& mesh, const RenderOptions& options, const std::string& path);
+
+}  // namespace meshsal

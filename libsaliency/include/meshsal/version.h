@@ -1,0 +1,7 @@
+// meshsal/version.h
+#pragma once
+
+namespace meshsal {
+/// The library's version, "MAJOR.MINOR.PATCH".
+const char* version();
+}  // namespace meshsal

@@ -1,0 +1,77 @@
+#include <meshsal/geometry.h>
+
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace meshsal {
+
+double mesh_scale(const Mesh& mesh) {
+  std::vector<char> use(mesh.n_vertices(), 0);
+  std::size_t n_used = 0;
+  for (auto v : mesh.vertices())
+    if (!mesh.is_isolated(v)) use[v.idx()] = 1, ++n_used;
+  if (n_used == 0) std::fill(use.begin(), use.end(), 1), n_used = use.size();
+  if (n_used == 0) return 0.0;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (auto v : mesh.vertices())
+    if (use[v.idx()]) mean += Eigen::Vector3d(mesh.point(v).data());
+  mean /= static_cast<double>(n_used);
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (auto v : mesh.vertices())
+    if (use[v.idx()]) {
+      Eigen::Vector3d d = Eigen::Vector3d(mesh.point(v).data()) - mean;
+      cov += d * d.transpose();
+    }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  const Eigen::Matrix3d axes = eig.eigenvectors();
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  Eigen::Vector3d hi = -lo;
+  for (auto v : mesh.vertices())
+    if (use[v.idx()]) {
+      Eigen::Vector3d c = axes.transpose() * (Eigen::Vector3d(mesh.point(v).data()) - mean);
+      lo = lo.cwiseMin(c);
+      hi = hi.cwiseMax(c);
+    }
+  return (hi - lo).norm();
+}
+
+Vec3 face_area_normal(const Mesh& mesh, Mesh::FaceHandle f) {
+  auto h = mesh.halfedge_handle(f);
+  const Vec3& a = mesh.point(mesh.from_vertex_handle(h));
+  const Vec3& b = mesh.point(mesh.to_vertex_handle(h));
+  const Vec3& c = mesh.point(mesh.to_vertex_handle(mesh.next_halfedge_handle(h)));
+  return OpenMesh::cross(b - a, c - a);
+}
+
+std::vector<Vec3> vertex_normals(const Mesh& mesh) {
+  std::vector<Vec3> n(mesh.n_vertices(), Vec3(0, 0, 0));
+  for (auto f : mesh.faces()) {
+    const Vec3 fn = face_area_normal(mesh, f);
+    for (auto v : mesh.fv_range(f)) n[v.idx()] += fn;
+  }
+  for (auto& x : n) {
+    const double len = x.norm();
+    x = (len > 0 && std::isfinite(len)) ? Vec3(x / len) : Vec3(0, 0, 0);
+  }
+  return n;
+}
+
+double surface_area(const Mesh& mesh) {
+  double a = 0;
+  for (auto f : mesh.faces()) a += 0.5 * face_area_normal(mesh, f).norm();
+  return a;
+}
+
+std::vector<int> triangle_indices(const Mesh& mesh) {
+  std::vector<int> t(3 * mesh.n_faces());
+  for (auto f : mesh.faces()) {
+    int k = 0;
+    for (auto v : mesh.fv_range(f)) t[3 * f.idx() + k++] = v.idx();
+  }
+  return t;
+}
+
+}  // namespace meshsal

@@ -1,0 +1,26 @@
+include(Catch)
+
+add_library(meshsal_test_main STATIC main.cpp)
+target_link_libraries(meshsal_test_main PUBLIC Catch2::Catch2)
+add_library(meshsal_test_helpers STATIC helpers.cpp)
+target_link_libraries(meshsal_test_helpers PUBLIC meshsal_core Catch2::Catch2 PRIVATE Eigen3::Eigen)
+target_compile_definitions(meshsal_test_helpers PRIVATE
+  MESHSAL_SHARED_DATA_DEFAULT="${PROJECT_SOURCE_DIR}/../shared/data"
+  MESHSAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  MESHSAL_APPS_DIR="${PROJECT_BINARY_DIR}/apps")
+
+# meshsal_add_test(<module> <library modules>...): tests/test_<module>.cpp as its own executable.
+# Tests that need ../shared/data print "SKIPPED:" when it is absent; ctest reports them skipped.
+function(meshsal_add_test name)
+  add_executable(test_${name} test_${name}.cpp)
+  foreach(m IN LISTS ARGN)
+    target_link_libraries(test_${name} PRIVATE meshsal_${m})
+  endforeach()
+  target_link_libraries(test_${name} PRIVATE meshsal_test_helpers meshsal_test_main Eigen3::Eigen
+                                             OpenMP::OpenMP_CXX)
+  meshsal_set_warnings(test_${name})
+  catch_discover_tests(test_${name} TEST_PREFIX "${name}: "
+                       PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:" LABELS ${name})
+endfunction()
+
+meshsal_add_test(render render)
