@@ -31,7 +31,14 @@ meshsal_add_module(describe SOURCES src/describe.cpp DEPENDS core)
 # The descriptor's hot loops are written to vectorise: -O3 lets GCC do it, and without
 # -fno-trapping-math it will not turn float comparisons into selects (values do not change).
 set_source_files_properties(src/describe.cpp PROPERTIES COMPILE_OPTIONS "-O3;-fno-trapping-math")
+meshsal_add_module(segment SOURCES src/segment.cpp src/segment_graph.cpp src/segment_ncut.cpp
+                            src/segment_patches.cpp
+                   DEPENDS core PRIVATE_LIBS CHOLMOD::CHOLMOD Spectra::Spectra)
+meshsal_add_module(saliency SOURCES src/markov.cpp src/saliency.cpp DEPENDS core PRIVATE_LIBS CHOLMOD::CHOLMOD)
+meshsal_add_module(smooth SOURCES src/smooth.cpp DEPENDS core PRIVATE_LIBS CHOLMOD::CHOLMOD)
 meshsal_add_module(render SOURCES src/render.cpp src/font5x7.cpp DEPENDS core export PRIVATE_LIBS PNG::PNG)
+meshsal_add_module(eval SOURCES src/metrics.cpp DEPENDS core)
+meshsal_add_module(baselines SOURCES src/baselines.cpp DEPENDS core)
 
 add_library(meshsal INTERFACE)
 add_library(meshsal::meshsal ALIAS meshsal)

@@ -4,7 +4,7 @@ add_library(meshsal_test_main STATIC main.cpp)
 target_link_libraries(meshsal_test_main PUBLIC Catch2::Catch2)
 add_library(meshsal_test_helpers STATIC helpers.cpp)
 target_link_libraries(meshsal_test_helpers PUBLIC meshsal_core Catch2::Catch2 PRIVATE Eigen3::Eigen)
-target_compile_definitions(meshsal_test_helpers PRIVATE
+target_compile_definitions(meshsal_test_helpers PUBLIC
   MESHSAL_SHARED_DATA_DEFAULT="${PROJECT_SOURCE_DIR}/../shared/data"
   MESHSAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   MESHSAL_APPS_DIR="${PROJECT_BINARY_DIR}/apps")
@@ -23,4 +23,16 @@ function(meshsal_add_test name)
                        PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:" LABELS ${name})
 endfunction()
 
+meshsal_add_test(io core export)
+meshsal_add_test(describe describe)
+meshsal_add_test(segment segment describe)
 meshsal_add_test(render render)
+meshsal_add_test(saliency saliency)
+meshsal_add_test(smooth smooth)
+meshsal_add_test(metrics eval)
+meshsal_add_test(baselines baselines eval)
+meshsal_add_test(pipeline describe segment saliency smooth)   # runs the built executables too
+meshsal_add_test(cli core)   # runs the built executables
+if(MESHSAL_BUILD_APPS)
+  add_dependencies(test_cli ${MESHSAL_APP_TARGETS})
+endif()

@@ -1,0 +1,96 @@
+// The executables as a user runs them: pipes, exit codes, clean stdout, untouched inputs.
+#include "helpers.h"
+
+#include <fstream>
+#include <sstream>
+
+using namespace meshsal::test;
+
+namespace {
+std::string bytes_of(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+}
+std::size_t count_lines(const std::string& s) {
+  std::size_t n = 0;
+  for (char c : s) n += c == '\n';
+  return n;
+}
+const std::string kQuiet = " 2>/dev/null";
+}  // namespace
+
+TEST_CASE("describe writes .om to a file and to a pipe, with the same bytes") {
+  const std::string in = bundled_mesh(), out = temp_dir() + "/cli_d.om";
+  const std::string before = bytes_of(in);
+  std::string stdout_text;
+  REQUIRE(run_command(app("meshsal-describe") + " " + in + " " + out + " -v" + kQuiet, &stdout_text) == 0);
+  CHECK(stdout_text.empty());  // logs go to stderr, never stdout
+  CHECK(bytes_of(in) == before);  // the input is never modified
+  std::string piped;
+  REQUIRE(run_command(app("meshsal-describe") + " " + in + " -" + kQuiet, &piped) == 0);
+  CHECK(piped == bytes_of(out));
+  // a three-process pipe: file -> describe -> describe again (stdin) -> inspect (stdin)
+  std::string listing;
+  REQUIRE(run_command("cat " + out + " | " + app("meshsal-describe") + " - - | " + app("meshsal-inspect") + " -",
+                      &listing) == 0);
+  CHECK_THAT(listing, Catch::Contains("meshsal.zernike"));
+  CHECK_THAT(listing, Catch::Contains("count=8000"));
+  CHECK_THAT(listing, Catch::Contains("length=25"));
+}
+
+TEST_CASE("inspect --dump prints one line per file vertex") {
+  const std::string out = temp_dir() + "/cli_dump.om";
+  REQUIRE(run_command(app("meshsal-describe") + " " + bundled_mesh() + " " + out + kQuiet) == 0);
+  std::string dump;
+  REQUIRE(run_command(app("meshsal-inspect") + " " + out + " --dump meshsal.zernike", &dump) == 0);
+  CHECK(count_lines(dump) == 8000);
+  std::istringstream first(dump.substr(0, dump.find('\n')));
+  int values = 0;
+  for (double x; first >> x;) ++values;
+  CHECK(values == 25);
+  std::string err;
+  CHECK(run_command(app("meshsal-inspect") + " " + out + " --dump meshsal.nothing 2>&1 >/dev/null", &err) == 65);
+  CHECK_THAT(err, Catch::Contains("present: meshsal.source_vertex"));
+}
+
+TEST_CASE("non-manifold input: per-vertex dumps keep the file's vertex count") {
+  const std::string obj = temp_dir() + "/cli_book.obj";
+  write_text(obj, "v 0 0 0\nv 1 0 0\nv 0.5 1 0\nv 0.5 -1 0\nv 0.5 0 1\nv 3 3 3\nf 1 2 3\nf 2 1 4\nf 1 2 5\n");
+  const std::string out = temp_dir() + "/cli_book.om";
+  REQUIRE(run_command(app("meshsal-describe") + " " + obj + " " + out + kQuiet) == 0);
+  std::string dump;
+  REQUIRE(run_command(app("meshsal-inspect") + " " + out + " --dump meshsal.zernike", &dump) == 0);
+  CHECK(count_lines(dump) == 6);
+  REQUIRE(run_command(app("meshsal-inspect") + " " + out + " --dump meshsal.zernike --all-vertices", &dump) == 0);
+  CHECK(count_lines(dump) == 9);
+}
+
+TEST_CASE("exit codes and one-line errors") {
+  const std::string d = app("meshsal-describe");
+  std::string err;
+  auto code = [&](const std::string& args) {
+    return run_command(d + " " + args + " 2>&1 >/dev/null", &err);
+  };
+  CHECK(code(temp_dir() + "/does-not-exist.obj " + temp_dir() + "/x.om") == 74);
+  CHECK(count_lines(err) == 1);
+  write_text(temp_dir() + "/cli_empty.off", "");
+  CHECK(code(temp_dir() + "/cli_empty.off " + temp_dir() + "/x.om") == 65);
+  CHECK_THAT(err, Catch::Contains("empty"));
+  write_text(temp_dir() + "/cli_garbage.obj", "\x01\x02\x03 garbage \xff\n");
+  CHECK(code(temp_dir() + "/cli_garbage.obj " + temp_dir() + "/x.om") == 65);
+  CHECK(count_lines(err) == 1);
+  CHECK(code(bundled_mesh() + " " + temp_dir() + "/x.ply") == 64);          // describe writes .om
+  CHECK(code(bundled_mesh() + " " + temp_dir() + "/x.om --grid 1") == 64);  // out of range
+  CHECK(code(bundled_mesh() + " " + temp_dir() + "/x.om --no-such-flag") == 64);
+  CHECK(code(bundled_mesh() + " " + temp_dir() + "/no/dir/x.om") == 74);
+  CHECK(code("- " + temp_dir() + "/x.om < /dev/null") == 65);               // empty stdin
+  CHECK(run_command("echo 'not om' | " + d + " - " + temp_dir() + "/x.om 2>/dev/null") == 65);
+}
+
+TEST_CASE("--help documents every option with its default from the library") {
+  std::string help;
+  REQUIRE(run_command(app("meshsal-describe") + " --help", &help) == 0);
+  for (const char* s : {"--radius", "0.015", "--grid", "16", "--order", "8", "--radius-reading",
+                        "--no-hit-height", "1.5", "--threads", "--quiet", "--verbose"})
+    CHECK_THAT(help, Catch::Contains(s));
+}

@@ -1,0 +1,221 @@
+// The Zernike descriptor: basis, closed-form moments, invariances, messy meshes.
+#include "helpers.h"
+
+#include <meshsal/describe.h>
+#include <meshsal/error.h>
+#include <meshsal/geometry.h>
+#include <meshsal/io.h>
+#include <meshsal/properties.h>
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+
+using namespace meshsal;
+using namespace meshsal::test;
+
+namespace {
+int moment_index(const ZernikeBasis& b, int p, int q) {
+  for (int m = 0; m < b.n_moments(); ++m)
+    if (b.p[m] == p && b.q[m] == q) return m;
+  return -1;
+}
+double max_abs_diff(const std::vector<float>& a, const std::vector<float>& b, std::size_t row, int n) {
+  double d = 0;
+  for (int k = 0; k < n; ++k) d = std::max(d, double(std::abs(a[row * n + k] - b[row * n + k])));
+  return d;
+}
+}  // namespace
+
+TEST_CASE("the basis: 25 moments at order 8, 208 disk cells at 16 x 16") {
+  CHECK(zernike_count(8) == 25);
+  CHECK(zernike_count(0) == 1);
+  const ZernikeBasis b = zernike_basis(16, 8);
+  CHECK(b.n_cells() == 208);
+  CHECK(b.n_moments() == 25);
+  // R_p^q(1) = 1 for every valid (p, q)
+  for (int m = 0; m < b.n_moments(); ++m) CHECK(zernike_radial(b.p[m], b.q[m], 1.0) == Approx(1.0));
+  CHECK(zernike_radial(4, 2, 0.5) == Approx(4 * 0.0625 - 3 * 0.25));  // 4ρ⁴ − 3ρ²
+}
+
+TEST_CASE("the basis is orthogonal on the disk grid within the discretisation error") {
+  // <V_pq, V_p'q'> = (p+1)/π Σ V_pq conj(V_p'q') ΔA should be δ; on a 16 x 16 grid the error of
+  // this midpoint rule is largest for the highest orders, near the rim. Measured: 0.265 over all
+  // pairs, 0.162 up to order 4.
+  const ZernikeBasis b = zernike_basis(16, 8);
+  const double dA = (2.0 / 16) * (2.0 / 16);
+  double worst = 0, worst_low = 0;
+  for (int m = 0; m < b.n_moments(); ++m)
+    for (int n = 0; n < b.n_moments(); ++n) {
+      std::complex<double> s = 0;
+      for (int c = 0; c < b.n_cells(); ++c) {
+        const double rho = std::hypot(b.cell_x[c], b.cell_y[c]), th = std::atan2(b.cell_y[c], b.cell_x[c]);
+        const auto vm = std::polar(zernike_radial(b.p[m], b.q[m], rho), b.q[m] * th);
+        const auto vn = std::polar(zernike_radial(b.p[n], b.q[n], rho), b.q[n] * th);
+        s += vm * std::conj(vn) * dA;
+      }
+      s *= (b.p[m] + 1) / M_PI;
+      const double err = std::abs(s - (m == n ? 1.0 : 0.0));
+      worst = std::max(worst, err);
+      if (b.p[m] <= 4 && b.p[n] <= 4) worst_low = std::max(worst_low, err);
+    }
+  CHECK(worst < 0.3);
+  CHECK(worst_low < 0.2);
+  // finer grids converge: the error is a discretisation error, not a wrong basis
+  const ZernikeBasis f = zernike_basis(64, 4);
+  std::vector<double> ones(f.n_cells(), 1.0);
+  CHECK(std::abs(f.moments(ones)[0]) == Approx(1.0).epsilon(0.01));
+}
+
+TEST_CASE("known moments: a constant height and a tilted plane") {
+  const ZernikeBasis b = zernike_basis(16, 8);
+  const double c = 0.7;
+  std::vector<double> h(b.n_cells(), c);
+  auto z = b.moments(h);
+  // z00 = (1/π) Σ c ΔA = c · 208 / 64 / π exactly on this grid (≈ c)
+  CHECK(std::abs(z[moment_index(b, 0, 0)]) == Approx(c * 208.0 / 64.0 / M_PI).epsilon(1e-12));
+  CHECK(std::abs(z[moment_index(b, 0, 0)]) == Approx(c).epsilon(0.04));
+  for (int m = 0; m < b.n_moments(); ++m)
+    if (b.q[m] % 4 != 0) CHECK(std::abs(z[m]) < 1e-12);  // the grid's 4-fold symmetry
+  // h = a x: z11 = a/2 in the continuum; every even-q moment vanishes (h is odd in x)
+  const double a = 0.3;
+  for (int k = 0; k < b.n_cells(); ++k) h[k] = a * b.cell_x[k];
+  z = b.moments(h);
+  CHECK(std::abs(z[moment_index(b, 1, 1)]) == Approx(a / 2).epsilon(0.1));  // measured 0.160
+  for (int m = 0; m < b.n_moments(); ++m)
+    if (b.q[m] % 2 == 0) CHECK(std::abs(z[m]) < 1e-12);
+}
+
+TEST_CASE("a flat patch has (near) zero descriptors away from its boundary") {
+  Mesh m = plane_grid(60);
+  DescribeOptions opt;
+  opt.absolute_radius = 0.05;
+  const auto d = zernike_descriptors(m, opt);
+  const int n = zernike_count(opt.order);
+  std::size_t inner = 0;
+  for (auto v : m.vertices()) {
+    const Vec3 p = m.point(v);
+    if (std::min({p[0], p[1], 1 - p[0], 1 - p[1]}) < 0.06) continue;
+    ++inner;
+    for (int k = 0; k < n; ++k) CHECK(d[v.idx() * n + k] < 1e-6f);
+  }
+  CHECK(inner > 2000);
+}
+
+TEST_CASE("every vertex of a finely tessellated sphere gets (nearly) the same descriptor") {
+  Mesh m = icosphere(6);  // 40 962 vertices, about 40 within the default radius
+  const DescribeOptions opt;
+  const auto d = zernike_descriptors(m, opt);
+  const int n = zernike_count(opt.order);
+  const std::size_t nv = m.n_vertices();
+  std::vector<double> median(n);
+  for (int k = 0; k < n; ++k) {
+    std::vector<double> col(nv);
+    for (std::size_t v = 0; v < nv; ++v) col[v] = d[v * n + k];
+    std::nth_element(col.begin(), col.begin() + nv / 2, col.end());
+    median[k] = col[nv / 2];
+  }
+  double norm = 0;
+  for (double x : median) norm += x * x;
+  norm = std::sqrt(norm);
+  std::size_t close = 0;
+  for (std::size_t v = 0; v < nv; ++v) {
+    double e = 0;
+    for (int k = 0; k < n; ++k) e += (d[v * n + k] - median[k]) * (d[v * n + k] - median[k]);
+    close += std::sqrt(e) / norm <= 0.05;
+  }
+  // Measured: 98 % of the vertices within 3.2 % of the median descriptor. The others have a cell
+  // at the rim whose line meets the sphere in a triangle with no vertex within r: the reference
+  // rule makes it a no-hit cell (height 1.5 instead of about -0.03), see docs/method.md.
+  CHECK(double(close) / double(nv) >= 0.97);
+}
+
+TEST_CASE("descriptors do not change when the mesh is rotated, translated and scaled") {
+  std::string path = shared_mesh("psb_181_hand.off");
+  if (path.empty()) path = bundled_mesh();
+  Mesh m;
+  read_mesh(path, m);
+  const DescribeOptions opt;
+  const auto d0 = zernike_descriptors(m, opt);
+  const int n = zernike_count(opt.order);
+  for (unsigned seed : {1u, 2u}) {
+    const Mesh t = transformed(m, seed, seed == 1 ? 3.7 : 0.021, Vec3(10, -4, 2.5));
+    const auto d1 = zernike_descriptors(t, opt);
+    // The frame turns with the mesh, so only rounding differs: float heights, lines through a
+    // shared edge, and a vertex at distance ~r that enters or leaves the neighbourhood (a cell
+    // then switches between a hit and the no-hit height). Measured: >= 99.8 % within 1e-5.
+    std::size_t close = 0;
+    for (std::size_t v = 0; v < m.n_vertices(); ++v) close += max_abs_diff(d0, d1, v, n) <= 1e-5;
+    CHECK(double(close) / double(m.n_vertices()) >= 0.995);
+  }
+}
+
+TEST_CASE("the same descriptors for any thread count, and for the side reading") {
+  Mesh m;
+  read_mesh(bundled_mesh(), m);
+  DescribeOptions opt;
+  omp_set_num_threads(1);
+  const auto d1 = zernike_descriptors(m, opt);
+  omp_set_num_threads(2);
+  const auto d2 = zernike_descriptors(m, opt);
+  CHECK(d1 == d2);
+  DescribeOptions side = opt;
+  side.reading = RadiusReading::Side;
+  side.radius = 2 * opt.radius;
+  CHECK(zernike_descriptors(m, side) == d1);
+}
+
+TEST_CASE("isolated vertices, zero-area faces and boundaries give finite descriptors") {
+  Mesh m = plane_grid(10);
+  const auto far = m.add_vertex(Vec3(50, 50, 50));        // isolated, far from everything
+  const auto on = m.add_vertex(Vec3(0.55, 0.45, 0.0));    // isolated, lying on the surface
+  const auto a = m.add_vertex(Vec3(2, 0, 0)), b = m.add_vertex(Vec3(3, 0, 0)),
+             c = m.add_vertex(Vec3(4, 0, 0));
+  m.add_face(a, b, c);                                    // a zero-area face
+  DescribeOptions opt;
+  opt.radius = 0.05;
+  const auto d = zernike_descriptors(m, opt);
+  const int n = zernike_count(opt.order);
+  for (float x : d) REQUIRE(std::isfinite(x));
+  // nothing within reach: every cell at the no-hit height, the moments of a constant 1.5
+  const ZernikeBasis basis = zernike_basis(opt.grid, opt.order);
+  const auto constant = basis.moments(std::vector<double>(basis.n_cells(), 1.5));
+  for (int k = 0; k < n; ++k) CHECK(d[far.idx() * n + k] == Approx(std::abs(constant[k])).margin(1e-6));
+  // an isolated vertex on the surface takes the surface's normal and sees it flat
+  CHECK(d[on.idx() * n] < 1e-5f);
+}
+
+TEST_CASE("large triangles are seen although none of their vertices is within r") {
+  // one big square made of two triangles, and an isolated vertex in its middle
+  Mesh m;
+  auto v0 = m.add_vertex(Vec3(0, 0, 0)), v1 = m.add_vertex(Vec3(10, 0, 0)),
+       v2 = m.add_vertex(Vec3(10, 10, 0)), v3 = m.add_vertex(Vec3(0, 10, 0));
+  m.add_face(v0, v1, v2);
+  m.add_face(v0, v2, v3);
+  const auto mid = m.add_vertex(Vec3(4, 5, 0));
+  DescribeOptions opt;
+  opt.absolute_radius = 0.5;
+  const int n = zernike_count(opt.order);
+  const auto extended = zernike_descriptors(m, opt);
+  CHECK(extended[mid.idx() * n] < 1e-6f);  // flat: heights 0
+  opt.include_large_faces = false;         // the reference rule: no vertex within r, no surface
+  const auto reference = zernike_descriptors(m, opt);
+  CHECK(reference[mid.idx() * n] == Approx(1.5 * 208.0 / 64.0 / M_PI).epsilon(1e-5));
+}
+
+TEST_CASE("describe stores the property and a record; bad options are refused") {
+  Mesh m = icosphere(2);
+  const double r = describe(m);
+  CHECK(r == Approx(0.015 * mesh_scale(m)));
+  auto h = props::require(m, props::zernike, "t");
+  CHECK(m.property(h, Mesh::VertexHandle(0)).size() == 25);
+  CHECK_THAT(run_record(m, "describe"), Catch::Contains("\"grid\":16"));
+  DescribeOptions bad;
+  bad.grid = 1;
+  CHECK_THROWS_AS(describe(m, bad), OptionError);
+  bad = DescribeOptions();
+  bad.radius = -1;
+  CHECK_THROWS_AS(describe(m, bad), OptionError);
+}

@@ -123,13 +123,17 @@ inline float clamp1(float x, float hi) { return x < -1.0f ? -1.0f : (x > hi ? hi
 // it vectorises: it runs over every local face of every vertex, and most small faces cover none.
 struct CellRanges {
   std::vector<int> lo_u, hi_u, lo_v, hi_v;
-  void resize(std::size_t n) { lo_u.resize(n), hi_u.resize(n), lo_v.resize(n), hi_v.resize(n); }
+  std::vector<unsigned char> covers;  ///< lo_u <= hi_u && lo_v <= hi_v
+  void resize(std::size_t n) {
+    lo_u.resize(n), hi_u.resize(n), lo_v.resize(n), hi_v.resize(n), covers.resize(n);
+  }
 };
 void covered_cells(std::size_t nf, const std::vector<float> (&fx)[3], const std::vector<float> (&fy)[3],
                    const std::vector<float> (&fz)[3], float xs0, float xs1, float xs2, float u_off,
                    float ys0, float ys1, float ys2, float v_off, int G, CellRanges& out) {
   int* __restrict out_lo_u = out.lo_u.data(); int* __restrict out_hi_u = out.hi_u.data();
   int* __restrict out_lo_v = out.lo_v.data(); int* __restrict out_hi_v = out.hi_v.data();
+  unsigned char* __restrict out_covers = out.covers.data();
   const float* __restrict x0 = fx[0].data(); const float* __restrict x1 = fx[1].data(); const float* __restrict x2 = fx[2].data();
   const float* __restrict y0 = fy[0].data(); const float* __restrict y1 = fy[1].data(); const float* __restrict y2 = fy[2].data();
   const float* __restrict z0 = fz[0].data(); const float* __restrict z1 = fz[1].data(); const float* __restrict z2 = fz[2].data();
@@ -150,6 +154,7 @@ void covered_cells(std::size_t nf, const std::vector<float> (&fx)[3], const std:
     const int lo_u = iu0 > 0 ? iu0 : 0, hi_u = iu1 < G - 1 ? iu1 : G - 1;
     const int lo_v = iv0 > 0 ? iv0 : 0, hi_v = iv1 < G - 1 ? iv1 : G - 1;
     out_lo_u[f] = lo_u, out_hi_u[f] = hi_u, out_lo_v[f] = lo_v, out_hi_v[f] = hi_v;
+    out_covers[f] = static_cast<unsigned char>((lo_u <= hi_u) & (lo_v <= hi_v));
   }
 }
 
@@ -219,7 +224,7 @@ std::vector<float> zernike_descriptors(const Mesh& mesh, const DescribeOptions& 
     }
   }
   const detail::TriangleBVH bvh(pts, tris, large);
-  const detail::PointGrid grid(pts, 0.5 * r);
+  const detail::PointGrid grid(pts, 0.25 * r);
   const std::vector<Vec3> normals = vertex_normals(mesh);
 
   std::vector<float> out(nv * static_cast<std::size_t>(nm));
@@ -229,7 +234,7 @@ std::vector<float> zernike_descriptors(const Mesh& mesh, const DescribeOptions& 
   const std::vector<int>& order = grid.order();
   Progress progress("describe", nv);
 
-  // Vertices are processed by grid cell (side R/2): the members of a cell share one gathering of
+  // Vertices are processed by grid cell (side R/4): the members of a cell share one gathering of
   // the vertices within R + (cell radius) and of their faces, kept in compact local arrays in
   // units of R, so that each member only tests, projects and rasterises local data.
   const std::size_t n_cells = grid.n_cells();
@@ -241,6 +246,7 @@ std::vector<float> zernike_descriptors(const Mesh& mesh, const DescribeOptions& 
     std::vector<float> lx, ly, lz, fx[3], fy[3], fz[3];
     std::vector<unsigned char> inball;
     CellRanges ranges;
+    std::vector<int> covering;
 #pragma omp for schedule(dynamic, 16)
     for (std::ptrdiff_t cell_id = 0; cell_id < static_cast<std::ptrdiff_t>(n_cells); ++cell_id) {
       const int begin = grid.cell_begin(cell_id), end = grid.cell_begin(cell_id + 1);
@@ -294,6 +300,7 @@ std::vector<float> zernike_descriptors(const Mesh& mesh, const DescribeOptions& 
           fx[a][f] = lx[k], fy[a][f] = ly[k], fz[a][f] = lz[k];
         }
       ranges.resize(nlf);
+      covering.resize(nlf);
 
       for (int m_idx = begin; m_idx < end; ++m_idx) {
         const int vi = order[m_idx];
@@ -341,9 +348,16 @@ std::vector<float> zernike_descriptors(const Mesh& mesh, const DescribeOptions& 
           auto project_v = [&](int a, std::size_t f) { return fx[a][f] * ys0 + fy[a][f] * ys1 + fz[a][f] * ys2 + v_off; };
           // first pass, vectorised: does the face's projected bounding box contain a cell centre?
           covered_cells(nlf, fx, fy, fz, xs0, xs1, xs2, u_off, ys0, ys1, ys2, v_off, G, ranges);
+          // the few faces that cover a cell, gathered without a branch a face
+          std::size_t n_cover = 0;
           for (std::size_t f = 0; f < nlf; ++f) {
+            covering[n_cover] = static_cast<int>(f);
+            n_cover += ranges.covers[f];
+          }
+          for (std::size_t k = 0; k < n_cover; ++k) {
+            const std::size_t f = static_cast<std::size_t>(covering[k]);
+            if (!is_candidate(f)) continue;
             const int i0 = ranges.lo_u[f], i1 = ranges.hi_u[f], j0 = ranges.lo_v[f], j1 = ranges.hi_v[f];
-            if (i0 > i1 || j0 > j1 || !is_candidate(f)) continue;
             const float x0 = project_u(0, f), x1 = project_u(1, f), x2 = project_u(2, f);
             const float y0 = project_v(0, f), y1 = project_v(1, f), y2 = project_v(2, f);
             const float area2 = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0);

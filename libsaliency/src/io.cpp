@@ -24,11 +24,9 @@
 namespace meshsal {
 namespace {
 
-// OpenMesh's own log lines would only duplicate ours, with less context.
+// OpenMesh's own log lines would only duplicate ours, with less context. Called before every
+// read and write: some of OpenMesh's code paths enable its streams again.
 void quiet_openmesh() {
-  static bool done = false;
-  if (done) return;
-  done = true;
   omlog().disable();
   omout().disable();
   omerr().disable();
@@ -181,6 +179,35 @@ void build_triangle_mesh(const RecordingImporter& rec, Mesh& mesh, ReadReport& r
   mesh.property(hc) = static_cast<int>(nv);
 }
 
+// OpenMesh's text readers stop at "nan" or "inf" and then report odd things (missing faces,
+// faces out of range): name the real problem when the text has such a number.
+void check_text_numbers(const std::string& path, std::istream* in) {
+  std::string text;
+  if (in) {
+    in->clear();
+    in->seekg(0);
+    text.assign(std::istreambuf_iterator<char>(*in), std::istreambuf_iterator<char>());
+  } else {
+    std::ifstream f(path, std::ios::binary);
+    text.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+  }
+  std::size_t line = 1, start = 0;
+  for (std::size_t i = 0; i <= text.size(); ++i) {
+    if (i < text.size() && text[i] != '\n') continue;
+    std::string l = text.substr(start, i - start);
+    std::transform(l.begin(), l.end(), l.begin(), [](unsigned char c) { return std::tolower(c); });
+    std::istringstream words(l);
+    for (std::string w; words >> w;) {
+      const std::size_t k = w[0] == '-' || w[0] == '+' ? 1 : 0;
+      if (w.compare(k, std::string::npos, "nan") == 0 || w.compare(k, std::string::npos, "inf") == 0 ||
+          w.compare(k, std::string::npos, "infinity") == 0)
+        throw InputError(where(path) + ": line " + std::to_string(line) + " has a non-finite coordinate");
+    }
+    ++line;
+    start = i + 1;
+  }
+}
+
 void read_non_om(const std::string& path, std::istream* in, const std::string& fmt, Mesh& mesh,
                  ReadReport& rep) {
   ScratchMesh scratch;
@@ -193,12 +220,14 @@ void read_non_om(const std::string& path, std::istream* in, const std::string& f
   } catch (const std::exception& e) {
     throw InputError(where(path) + ": not a readable ." + fmt + " file (" + e.what() + ")");
   }
+  if (!ok || rec.invalid_faces || rec.face_start.empty()) check_text_numbers(path, in);
   if (!ok) throw InputError(where(path) + ": not a readable ." + fmt + " file");
   if (rec.invalid_faces)
     throw InputError(where(path) + ": " + std::to_string(rec.invalid_faces) +
                      " face(s) refer to vertices that do not exist");
   if (rec.points.empty()) throw InputError(where(path) + ": no vertices (empty or not ." + fmt + ")");
   build_triangle_mesh(rec, mesh, rep);
+  if (mesh.n_faces() == 0) check_text_numbers(path, in);
 }
 
 // The .om header: 'O','M', mesh kind, version, then n_vertices, n_faces, n_edges (uint32 LE).
@@ -207,9 +236,31 @@ void check_om_header(const std::string& bytes, const std::string& path) {
     throw InputError(where(path) + ": not an .om file (bad header)");
 }
 
+// Reads from a string's bytes in place (std::istringstream would copy a file of hundreds of MB).
+class BytesBuffer : public std::streambuf {
+public:
+  explicit BytesBuffer(const std::string& bytes) {
+    char* p = const_cast<char*>(bytes.data());  // only read through the get area
+    setg(p, p, p + bytes.size());
+  }
+
+protected:
+  pos_type seekoff(off_type off, std::ios_base::seekdir dir, std::ios_base::openmode) override {
+    char* base = eback();
+    char* target = dir == std::ios_base::beg ? base + off : (dir == std::ios_base::cur ? gptr() + off : egptr() + off);
+    if (target < base || target > egptr()) return pos_type(off_type(-1));
+    setg(base, target, egptr());
+    return pos_type(target - base);
+  }
+  pos_type seekpos(pos_type pos, std::ios_base::openmode mode) override {
+    return seekoff(off_type(pos), std::ios_base::beg, mode);
+  }
+};
+
 void read_om_bytes(const std::string& bytes, const std::string& path, Mesh& mesh, ReadReport& rep) {
   check_om_header(bytes, path);
-  std::istringstream is(bytes, std::ios::binary);
+  BytesBuffer buffer(bytes);
+  std::istream is(&buffer);
   OpenMesh::IO::Options opt = OpenMesh::IO::Options::Custom;
   mesh.clear();
   bool ok = false;

@@ -1,0 +1,32 @@
+// meshsal-smooth IN.om OUT: the per-vertex saliency map (vertex property meshsal.saliency), written
+// as .om, coloured .ply or .txt by OUT's extension.
+#include "cli.h"
+
+#include "options_smooth.h"
+#include "saliency_output.h"
+
+#include <meshsal/io.h>
+#include <meshsal/smooth.h>
+
+int main(int argc, char** argv) {
+  using namespace meshsal;
+  CLI::App app{"Spreads the patch saliency of a mesh that meshsal-saliency wrote to a smooth\n"
+               "per-vertex map in [0,1] (meshsal.saliency). OUTPUT by extension: .om (every\n"
+               "property), .ply (viridis colours + quality), .txt (one value per input vertex).",
+               "meshsal-smooth"};
+  std::string input, output;
+  cli::CommonOptions common;
+  SmoothOptions opt;
+  cli::add_input_output(app, input, output, "Output .om, .ply or .txt file, - for .om on stdout");
+  cli::add_smooth_options(app, opt);
+  cli::add_common_options(app, common);
+  return cli::run(app, argc, argv, [&] {
+    cli::apply_common_options(common);
+    cli::check_saliency_output(output);
+    cli::check_output_target(output);
+    Mesh mesh;
+    read_mesh(input, mesh);
+    smooth(mesh, opt);
+    cli::write_saliency_output(mesh, output);
+  });
+}

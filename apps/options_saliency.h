@@ -1,0 +1,50 @@
+// apps/options_saliency.h: the saliency stage's flags, bound to a SaliencyOptions whose initial
+// values are the defaults --help shows (so the library and the apps never disagree).
+#pragma once
+
+#include <meshsal/saliency.h>
+
+#include <CLI/CLI.hpp>
+
+#include <map>
+#include <string>
+
+namespace meshsal::cli {
+
+inline void add_saliency_options(CLI::App& app, SaliencyOptions& o) {
+  auto* g = app.add_option_group("saliency", "Absorbing Markov chains over the patches (saliency stage)");
+  g->add_option("--sigma2", o.sigma2, "sigma^2 of the weights exp(-d/sigma^2) on max-normalised "
+                                      "descriptor distances (paper: (2/3)e-2)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  g->add_option("--neighbourhood", o.neighbourhood,
+                "Patches are joined when their distance is at most this fraction of the largest")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
+  g->add_option("--weight-tolerance", o.weight_tolerance,
+                "Drop graph weights below this (self-loop = 1); 0 keeps every edge")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 0.5));
+  g->add_option("--min-segment-patches", o.min_segment_patches,
+                "Segments with fewer patches cannot provide the background seeds")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  std::map<std::string, DistanceScale> scales{{"max", DistanceScale::Max},
+                                              {"median", DistanceScale::Median}};
+  g->add_option("--distance-scale", o.distance_scale,
+                "The graph weights divide descriptor distances by their max (paper) or median over "
+                "all patch pairs (the neighbourhood rule always uses the max)")
+      ->transform(CLI::CheckedTransformer(scales, CLI::ignore_case))
+      ->default_str("max");
+  std::map<std::string, MarkovSolver> solvers{{"auto", MarkovSolver::Auto},
+                                              {"cholesky", MarkovSolver::Cholesky},
+                                              {"dense", MarkovSolver::Dense},
+                                              {"cg", MarkovSolver::ConjugateGradient}};
+  g->add_option("--markov-solver", o.solver,
+                "Absorbed-time solver: auto (dense or CHOLMOD by fill), cholesky, dense, or cg "
+                "(well-conditioned systems only)")
+      ->transform(CLI::CheckedTransformer(solvers, CLI::ignore_case))
+      ->default_str("auto");
+}
+
+}  // namespace meshsal::cli

@@ -1,0 +1,154 @@
+// bench_pipeline [DATA_DIR] [--big] [--markov] [--sigma2 S] (--markov: only the Markov table): per-stage and total times of the whole job
+// (describe, segment, saliency, smooth) on the paper's Table 1 meshes and igea, medians of 3 runs
+// (1 run for the ≥ 1 M-vertex igea subdivided twice with Sqrt3, only with --big), and the peak
+// resident memory of the process (getrusage). Prints a Markdown table, then the saliency stage's
+// parts on the vase (3000 patches): the descriptor graph and both Markov passes together
+// (background and foreground absorbed times, seed selection included), medians of 9 runs.
+#include <meshsal/describe.h>
+#include <meshsal/io.h>
+#include <meshsal/log.h>
+#include <meshsal/markov.h>
+#include <meshsal/properties.h>
+#include <meshsal/saliency.h>
+#include <meshsal/segment.h>
+#include <meshsal/smooth.h>
+
+#include <OpenMesh/Tools/Subdivider/Uniform/Sqrt3T.hh>
+
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+using namespace meshsal;
+
+namespace {
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+double peak_mib() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return double(u.ru_maxrss) / 1024.0;
+}
+
+void bench(const std::string& name, const Mesh& input, int runs, const SaliencyOptions& so) {
+  std::vector<double> t[5];
+  for (int r = 0; r < runs; ++r) {
+    Mesh m = input;
+    Timer total, step;
+    describe(m);
+    t[0].push_back(step.seconds());
+    Timer s2;
+    segment(m);
+    t[1].push_back(s2.seconds());
+    Timer s3;
+    saliency(m, so);
+    t[2].push_back(s3.seconds());
+    Timer s4;
+    smooth(m);
+    t[3].push_back(s4.seconds());
+    t[4].push_back(total.seconds());
+  }
+  std::printf("| %s | %zu | %.3f | %.3f | %.3f | %.3f | %.3f | %.0f |\n", name.c_str(), input.n_vertices(),
+              median(t[0]), median(t[1]), median(t[2]), median(t[3]), median(t[4]), peak_mib());
+  std::fflush(stdout);
+}
+
+// The saliency stage's parts on a segmented mesh: patch descriptors as the stage computes them,
+// then patch_graph and the two absorbed_time passes, timed separately.
+void bench_markov(const std::string& name, const Mesh& input, const SaliencyOptions& so, int runs) {
+  Mesh m = input;
+  describe(m);
+  segment(m);
+  Mesh probe = m;
+  const SaliencyResult ref = saliency(probe, so);
+  const auto hz = props::require(m, props::zernike, "bench");
+  const auto hs = props::require(m, props::segment, "bench");
+  const auto hp = props::require(m, props::patch, "bench");
+  const std::size_t n = ref.patch_ids.size(), dim = 25;
+  std::vector<double> z(n * dim, 0.0);
+  std::vector<int> count(n, 0), seg(n, -1);
+  for (auto v : m.vertices()) {
+    const int id = m.property(hp, v);
+    if (id < 0) continue;
+    const std::size_t p = static_cast<std::size_t>(
+        std::lower_bound(ref.patch_ids.begin(), ref.patch_ids.end(), id) - ref.patch_ids.begin());
+    const std::vector<float>& d = m.property(hz, v);
+    for (std::size_t k = 0; k < dim; ++k) z[p * dim + k] += d[k];
+    ++count[p], seg[p] = m.property(hs, v);
+  }
+  std::vector<int> seeds;
+  for (std::size_t p = 0; p < n; ++p) {
+    for (std::size_t k = 0; k < dim; ++k) z[p * dim + k] /= count[p];
+    if (seg[p] == ref.background_segment) seeds.push_back(static_cast<int>(p));
+  }
+  std::vector<double> tg, tm;
+  std::size_t fg = 0;
+  for (int r = 0; r < runs; ++r) {
+    Timer t1;
+    const AffinityGraph g = patch_graph(z, dim, so);
+    tg.push_back(t1.seconds());
+    Timer t2;
+    const std::vector<double> sb = min_max_normalised(absorbed_time(g, seeds, so.solver));
+    double mean = 0.0;
+    for (double s : sb) mean += s;
+    mean /= double(n);
+    std::vector<int> fseeds;
+    for (std::size_t p = 0; p < n; ++p)
+      if (sb[p] > mean) fseeds.push_back(static_cast<int>(p));
+    absorbed_time(g, fseeds, so.solver);
+    tm.push_back(t2.seconds());
+    fg = fseeds.size();
+  }
+  std::printf("| %s | %zu | %zu | %zu | %.3f | %.3f |\n", name.c_str(), n, seeds.size(), fg, median(tg), median(tm));
+  std::fflush(stdout);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string data = "../shared/data/meshes";
+  bool big = false, markov_only = false;
+  SaliencyOptions so;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--big") big = true;
+    else if (a == "--markov") markov_only = true;
+    else if (a == "--sigma2" && i + 1 < argc) so.sigma2 = std::atof(argv[++i]);
+    else data = a;
+  }
+  set_log_level(LogLevel::Quiet);
+  std::printf("sigma2 = %g\n\n| mesh | vertices | describe s | segment s | saliency s | smooth s | total s | peak MiB |\n"
+              "|---|---|---|---|---|---|---|---|\n", so.sigma2);
+  for (const char* name : {"psb_241_bird.off", "psb_181_hand.off", "psb_361_vase.off", "psb_1_human.off",
+                           "psb_281_armadillo.off", "igea.off"}) {
+    if (markov_only) break;
+    Mesh m;
+    read_mesh(data + "/" + name, m);
+    bench(name, m, 3, so);
+  }
+  {
+    std::printf("\nMarkov passes (medians of 9)\n\n| mesh | patches | background seeds | foreground seeds | graph s | "
+                "both Markov passes s |\n|---|---|---|---|---|---|\n");
+    Mesh m;
+    read_mesh(data + "/psb_361_vase.off", m);
+    bench_markov("psb_361_vase.off", m, so, 9);
+  }
+  if (big) {
+    Mesh m;
+    read_mesh(data + "/igea.off", m);
+    OpenMesh::Subdivider::Uniform::Sqrt3T<Mesh, double> sqrt3;
+    sqrt3.attach(m);
+    sqrt3(2);
+    sqrt3.detach();
+    m.garbage_collection();
+    bench("igea, Sqrt3 x2", m, 1, so);
+  }
+}

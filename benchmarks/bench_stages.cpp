@@ -1,0 +1,93 @@
+// bench_stages MESH [--runs N] [--sigma2 S] [--label NAME]: one Markdown row with the median wall
+// time of each stage of the whole job (describe, segment, saliency, smooth, total) over N runs on
+// one mesh, the Lee 2005 baseline's time, and the peak resident memory of this process (getrusage
+// ru_maxrss: reading plus the runs, so run one mesh per process, as benchmarks/report.sh does).
+// bench_pipeline runs a fixed list of meshes in one process (its peak is cumulative); this is the
+// per-file form the report's Table 1 and scaling series need.
+#include <meshsal/baselines.h>
+#include <meshsal/describe.h>
+#include <meshsal/io.h>
+#include <meshsal/log.h>
+#include <meshsal/saliency.h>
+#include <meshsal/segment.h>
+#include <meshsal/smooth.h>
+
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <string>
+#include <vector>
+
+using namespace meshsal;
+
+namespace {
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+double peak_mib() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return double(u.ru_maxrss) / 1024.0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string path, label;
+  int runs = 3;
+  SaliencyOptions so;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--runs" && i + 1 < argc) runs = std::max(1, std::atoi(argv[++i]));
+    else if (a == "--sigma2" && i + 1 < argc) so.sigma2 = std::atof(argv[++i]);
+    else if (a == "--label" && i + 1 < argc) label = argv[++i];
+    else path = a;
+  }
+  if (path.empty()) {
+    std::fprintf(stderr, "usage: bench_stages MESH [--runs N] [--sigma2 S] [--label NAME]\n");
+    return 64;
+  }
+  if (label.empty()) label = path.substr(path.find_last_of('/') + 1);
+  set_log_level(LogLevel::Quiet);
+  try {
+    Mesh input;
+    read_mesh(path, input);
+    std::vector<double> t[6];
+    for (int r = 0; r < runs; ++r) {
+      Mesh m = input;
+      Timer total;
+      Timer s1;
+      describe(m);
+      t[0].push_back(s1.seconds());
+      Timer s2;
+      segment(m);
+      t[1].push_back(s2.seconds());
+      Timer s3;
+      saliency(m, so);
+      t[2].push_back(s3.seconds());
+      Timer s4;
+      smooth(m);
+      t[3].push_back(s4.seconds());
+      t[4].push_back(total.seconds());
+      Mesh l = input;
+      Timer s5;
+      lee2005(l);
+      t[5].push_back(s5.seconds());
+    }
+    std::printf("| %s | %zu | %.3f | %.3f | %.3f | %.3f | %.3f | %.0f | %.3f |\n", label.c_str(),
+                input.n_vertices(), median(t[0]), median(t[1]), median(t[2]), median(t[3]),
+                median(t[4]), peak_mib(), median(t[5]));
+  } catch (const std::exception& e) {
+    // A failed run is a result of the report: one row saying so (stdout), the reason on stderr.
+    std::fprintf(stderr, "bench_stages: %s: %s\n", path.c_str(), e.what());
+    std::printf("| %s | | failed: %s | | | | | %.0f | |\n", label.c_str(), e.what(), peak_mib());
+    return 70;
+  }
+  return 0;
+}

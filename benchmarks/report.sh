@@ -1,0 +1,167 @@
+#!/usr/bin/env bash
+# benchmarks/report.sh [--quick] [--out FILE] [--data DIR] [--build DIR] [--jobs N]
+#
+# The one benchmark report: builds meshsal in Release in its own build folder, then prints and
+# writes as Markdown (default benchmarks/REPORT.md):
+#   1. per-stage and total wall times with the peak memory, beside the paper's Table 1, for
+#      psb_241_bird, psb_181_hand, psb_361_vase, psb_1_human, psb_281_armadillo (bench_stages, one
+#      process per mesh, medians of several runs);
+#   2. the scaling series igea 134 K and igea Loop-subdivided once (~0.5 M) and twice (~2 M)
+#      (make_meshes loop), with the growth exponent of each stage (log-log slope);
+#   3. the quality table on ../shared/data/gaze (meshsal-eval --dataset): meshsal (default
+#      options and sigma2 = 0.1), Lee 2005 and |mean curvature|, every metric per mesh and the mean.
+# --quick: one run per mesh, the scaling series without the 2 M mesh, the quality tables on three
+# gaze meshes: a few minutes. The full report takes ~30-40 minutes on 2 cores.
+set -euo pipefail
+
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+root="$(cd "$here/.." && pwd)"
+quick=0
+out="$here/REPORT.md"
+data="$root/../shared/data"
+build="$root/build-report"
+jobs=2
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --quick) quick=1 ;;
+    --out) out="$2"; shift ;;
+    --data) data="$2"; shift ;;
+    --build) build="$2"; shift ;;
+    --jobs) jobs="$2"; shift ;;
+    -h|--help) sed -n '2,16p' "$0"; exit 0 ;;
+    *) echo "report.sh: unknown argument $1 (see --help)" >&2; exit 64 ;;
+  esac
+  shift
+done
+[ -d "$data/meshes" ] || { echo "report.sh: $data/meshes not found (use --data)" >&2; exit 66; }
+
+if [ $quick = 1 ]; then runs_small=1; runs_big=1; sizes="0 1"; only="--only bunny,fandisk,vase"
+else runs_small=5; runs_big=3; sizes="0 1 2"; only=""; fi
+
+echo "report.sh: building in $build (Release)" >&2
+cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release -DMESHSAL_BUILD_TESTS=OFF >/dev/null
+cmake --build "$build" -j"$jobs" --target bench_stages make_meshes meshsal-eval >/dev/null
+bench="$build/benchmarks/bench_stages"
+make_meshes="$build/benchmarks/make_meshes"
+eval_app="$build/apps/meshsal-eval"
+work="$build/report-work"
+mkdir -p "$work"
+
+tmp="$(mktemp "$work/report.XXXXXX")"
+trap 'rm -f "$tmp"' EXIT
+emit() { printf '%s\n' "$*" | tee -a "$tmp"; }
+
+cpu="$(grep -m1 'model name' /proc/cpuinfo 2>/dev/null | sed 's/.*: //' || echo unknown)"
+emit "# meshsal benchmark report"
+emit ""
+emit "$(date -u '+%Y-%m-%d %H:%M UTC'), $(nproc) cores ($cpu), command: \`benchmarks/report.sh$([ $quick = 1 ] && echo ' --quick')\`$([ $quick = 1 ] && echo ' (quick mode: one run each, no 2 M mesh, 3 gaze meshes)')."
+emit ""
+
+header="| mesh | vertices | describe s | segment s | saliency s | smooth s | total s | peak MiB | lee2005 s |"
+rule="|---|---|---|---|---|---|---|---|---|"
+
+# ---- 1. Table 1 ---------------------------------------------------------------------------------
+emit "## 1. Per-stage times beside the paper's Table 1"
+emit ""
+emit "Median of $runs_small run(s), default options, one process per mesh (peak = resident maximum of"
+emit "that process). Paper: Intel i7-4790K 4 GHz; its \"seeds + saliency\" are our saliency stage,"
+emit "its refinement our smooth stage."
+emit ""
+emit "$header"
+emit "$rule"
+for m in psb_241_bird psb_181_hand psb_361_vase psb_1_human psb_281_armadillo; do
+  echo "report.sh: timing $m" >&2
+  # only the table row (CHOLMOD prints its warnings on stdout); a failed run prints a "failed" row
+  emit "$("$bench" "$data/meshes/$m.off" --runs $runs_small --label "$m" | grep '^|' || true)"
+done
+emit ""
+emit "The paper's Table 1 (seconds):"
+emit ""
+emit "| model | vertices | descriptor | over-segmentation | seeds | saliency | refinement | total |"
+emit "|---|---|---|---|---|---|---|---|"
+emit "| Bird | 2 K | 10.3 | 1.6 | 0.08 | 0.004 | 0.003 | 11.99 |"
+emit "| Hand | 7 K | 12.5 | 5.2 | 0.38 | 0.034 | 0.040 | 18.15 |"
+emit "| Vase | 15 K | 25.2 | 20.6 | 1.2 | 0.151 | 0.160 | 47.31 |"
+emit "| Human | 15 K | 34.1 | 15.7 | 1.4 | 0.17 | 0.17 | 51.54 |"
+emit "| Gargoyle (our armadillo, 25 K) | 25 K | 50.8 | 50.6 | 3.1 | 0.62 | 0.66 | 105.78 |"
+emit ""
+
+# ---- 2. scaling ---------------------------------------------------------------------------------
+emit "## 2. Scaling: igea and its Loop subdivisions"
+emit ""
+emit "Median of $runs_big run(s) each. Growth exponent k of each stage, time ~ n^k: the slope of"
+emit "log time against log vertices between consecutive sizes and fitted over all sizes."
+emit ""
+emit "$header"
+emit "$rule"
+rows=()
+for s in $sizes; do
+  if [ "$s" = 0 ]; then f="$data/meshes/igea.off"; label="igea"
+  else
+    f="$work/igea_loop$s.off"; label="igea, Loop x$s"
+    if [ ! -s "$f" ]; then
+      echo "report.sh: making $f" >&2
+      "$make_meshes" loop "$data/meshes/igea.off" "$f" "$s" 2>/dev/null
+    fi
+  fi
+  echo "report.sh: timing $label" >&2
+  row="$("$bench" "$f" --runs $runs_big --label "$label" | grep '^|' || true)"
+  rows+=("$row")
+  emit "$row"
+done
+emit ""
+emit "| growth exponent | describe | segment | saliency | smooth | total | lee2005 |"
+emit "|---|---|---|---|---|---|---|"
+printf '%s\n' "${rows[@]}" | awk -F'|' '
+  { n[NR] = $3 + 0; for (c = 4; c <= 8; ++c) t[NR, c] = $c + 0; t[NR, 10] = $10 + 0; lab[NR] = $2 }
+  function slope(a, b, c) { return (t[a,c] > 0 && t[b,c] > 0) ? log(t[b,c] / t[a,c]) / log(n[b] / n[a]) : 0 }
+  END {
+    cols = "4 5 6 7 8 10"; split(cols, cs, " ")
+    for (i = 2; i <= NR; ++i) {
+      line = "| " lab[i-1] " -> " lab[i] " |"
+      for (k = 1; k <= 6; ++k) line = line sprintf(" %.2f |", slope(i-1, i, cs[k]))
+      print line
+    }
+    if (NR > 2) {
+      line = "| fit over all sizes |"
+      for (k = 1; k <= 6; ++k) {
+        c = cs[k]; sx = sy = sxx = sxy = 0; m = 0
+        for (i = 1; i <= NR; ++i) if (t[i,c] > 0) { x = log(n[i]); y = log(t[i,c]); sx += x; sy += y; sxx += x*x; sxy += x*y; ++m }
+        line = line sprintf(" %.2f |", (m > 1) ? (m*sxy - sx*sy) / (m*sxx - sx*sx) : 0)
+      }
+      print line
+    }
+  }' | while IFS= read -r l; do emit "$l"; done
+emit ""
+
+# ---- 3. quality ---------------------------------------------------------------------------------
+emit "## 3. Agreement with human gaze (../shared/data/gaze)"
+emit ""
+emit "\`meshsal-eval --dataset ../shared/data/gaze --method M $only\` (docs/evaluation.md explains the"
+emit "metrics, the study of sigma2 and which stage loses the signal). LCC area = area-weighted LCC;"
+emit "KLD: lower is better; \"failed\": the map could not be computed (solver error)."
+emit ""
+summary=()
+cache="$work/cache.$$"   # describe+segment shared by the two meshsal runs of this report only
+for cfg in "meshsal|" "meshsal|--sigma2 0.1" "lee2005|" "curvature|"; do
+  method="${cfg%%|*}"; extra="${cfg#*|}"
+  echo "report.sh: scoring $method $extra" >&2
+  # shellcheck disable=SC2086
+  "$eval_app" --dataset "$data/gaze" --method "$method" $extra $only --quiet --cache "$cache" \
+    --csv "$work/quality.csv" > "$work/quality.md"
+  emit "### $method $extra"
+  emit ""
+  while IFS= read -r l; do emit "$l"; done < <(tail -n +3 "$work/quality.md")
+  summary+=("| $method $extra | $(grep '^mean' "$work/quality.csv" | cut -d, -f3- | sed 's/,/ | /g') |")
+done
+emit "### Means"
+emit ""
+emit "| method | LCC | LCC area | AUC | NSS | KLD |"
+emit "|---|---|---|---|---|---|"
+for l in "${summary[@]}"; do emit "$l"; done
+emit ""
+
+rm -rf "$cache"
+mv "$tmp" "$out"
+trap - EXIT
+echo "report.sh: wrote $out" >&2

@@ -1,0 +1,331 @@
+#include <meshsal/error.h>
+#include <meshsal/log.h>
+#include <meshsal/properties.h>
+#include <meshsal/saliency.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <string>
+
+namespace meshsal {
+
+namespace {
+
+void check_options(const SaliencyOptions& o) {
+  if (!(o.sigma2 > 0.0) || !std::isfinite(o.sigma2)) throw OptionError("saliency: sigma2 must be > 0");
+  if (!(o.neighbourhood > 0.0) || o.neighbourhood > 1.0)
+    throw OptionError("saliency: neighbourhood must be in (0, 1]");
+  if (!(o.weight_tolerance >= 0.0) || o.weight_tolerance >= 1.0)
+    throw OptionError("saliency: weight tolerance must be in [0, 1)");
+  if (o.min_segment_patches < 1) throw OptionError("saliency: min segment patches must be >= 1");
+}
+
+double squared_distance(const double* a, const double* b, std::size_t dim) {
+  double s = 0.0;
+  for (std::size_t k = 0; k < dim; ++k) s += (a[k] - b[k]) * (a[k] - b[k]);
+  return s;
+}
+
+// out[j − j0] = squared_distance(z_i, z_j) for j in [j0, n), from the transposed descriptors
+// zt (dim × n): the loop over j vectorises, and each value is summed in the same order (k = 0, 1,
+// …) with the same operations as squared_distance, so it is the same double.
+void squared_distance_row(const std::vector<double>& zt, int n, std::size_t dim, int i, int j0, double* out) {
+  const std::size_t ns = static_cast<std::size_t>(n);
+  for (int j = j0; j < n; ++j) out[j - j0] = 0.0;
+  for (std::size_t k = 0; k < dim; ++k) {
+    const double zik = zt[k * ns + static_cast<std::size_t>(i)];
+    const double* row = &zt[k * ns];
+#pragma omp simd
+    for (int j = j0; j < n; ++j) {
+      const double t = zik - row[j];
+      out[j - j0] += t * t;
+    }
+  }
+}
+
+// Sorted distinct values of `ids` that are >= 0, and each value's rank.
+std::vector<int> distinct_ids(const std::vector<int>& ids) {
+  std::vector<int> out;
+  for (int id : ids)
+    if (id >= 0) out.push_back(id);
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
+}
+int rank_of(const std::vector<int>& sorted, int id) {
+  return static_cast<int>(std::lower_bound(sorted.begin(), sorted.end(), id) - sorted.begin());
+}
+
+// Absorbed times with the unreachable rule applied: an infinite time becomes the largest finite
+// one. Returns false (and leaves `y` untouched) when no node is absorbed at all.
+bool clamp_unreachable(std::vector<double>& y) {
+  double finite_max = -1.0;
+  for (double t : y)
+    if (std::isfinite(t)) finite_max = std::max(finite_max, t);
+  if (finite_max < 0.0) return false;
+  for (double& t : y)
+    if (!std::isfinite(t)) t = finite_max;
+  return true;
+}
+
+const char* solver_name(MarkovSolver s) {
+  switch (s) {
+    case MarkovSolver::Auto: return "auto";
+    case MarkovSolver::Cholesky: return "cholesky";
+    case MarkovSolver::Dense: return "dense";
+    case MarkovSolver::ConjugateGradient: return "cg";
+  }
+  return "?";
+}
+
+}  // namespace
+
+AffinityGraph patch_graph(const std::vector<double>& z, std::size_t dim, const SaliencyOptions& o,
+                          SaliencyResult* result) {
+  check_options(o);
+  if (dim == 0 || z.size() % dim) throw OptionError("patch_graph: descriptor array is not n x dim");
+  const int n = static_cast<int>(z.size() / dim);
+
+  // Largest distance and each patch's nearest neighbour: every ordered pair, rows in parallel
+  // (max and min are exact in any order).
+  std::vector<double> row_max(static_cast<std::size_t>(n), 0.0),
+      row_min(static_cast<std::size_t>(n), std::numeric_limits<double>::infinity());
+  std::vector<double> zt(z.size());  // transposed: dim × n
+  for (int i = 0; i < n; ++i)
+    for (std::size_t k = 0; k < dim; ++k) zt[k * static_cast<std::size_t>(n) + static_cast<std::size_t>(i)] = z[i * dim + k];
+#pragma omp parallel
+  {
+    std::vector<double> d2(static_cast<std::size_t>(n));
+#pragma omp for schedule(dynamic, 16)
+    for (int i = 0; i < n; ++i) {
+      squared_distance_row(zt, n, dim, i, 0, d2.data());
+      double hi = 0.0, lo = std::numeric_limits<double>::infinity();
+      for (int j = 0; j < n; ++j) {
+        if (j == i) continue;
+        hi = std::max(hi, d2[j]), lo = std::min(lo, d2[j]);
+      }
+      row_max[i] = hi, row_min[i] = lo;
+    }
+  }
+  const double max_d = n > 0 ? std::sqrt(*std::max_element(row_max.begin(), row_max.end())) : 0.0;
+  const double inv_scale = max_d > 0.0 ? 1.0 / max_d : 0.0;
+  // The weights' scale: the maximum (paper) or the median over all pairs (exact: nth_element on
+  // every pair's distance, a deterministic value whatever the thread count).
+  double weight_d = max_d;
+  if (o.distance_scale == DistanceScale::Median && n > 1) {
+    std::vector<double> all;
+    all.reserve(static_cast<std::size_t>(n) * static_cast<std::size_t>(n - 1) / 2);
+    std::vector<double> d2(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) {
+      squared_distance_row(zt, n, dim, i, i + 1, d2.data());
+      all.insert(all.end(), d2.begin(), d2.begin() + (n - i - 1));
+    }
+    auto mid = all.begin() + static_cast<std::ptrdiff_t>(all.size() / 2);
+    std::nth_element(all.begin(), mid, all.end());
+    weight_d = std::sqrt(*mid);
+    if (!(weight_d > 0.0)) weight_d = max_d;
+  }
+  const double inv_weight = weight_d > 0.0 ? 1.0 / weight_d : 0.0;
+  const double wfactor = inv_weight / (inv_scale > 0.0 ? inv_scale : 1.0);  // d̂_w = d̂ · wfactor
+  // The tolerance is relative to each patch's strongest edge (the nearest neighbour's weight), a
+  // lower bound of its row of D − W: a dropped weight then perturbs every row by less than
+  // tolerance × its diagonal, also for a patch whose edges are all weak (whose absorbed time is
+  // huge and hangs on exactly those weights).
+  std::vector<double> strongest(static_cast<std::size_t>(n), 0.0);
+  for (int i = 0; i < n; ++i) {
+    const double dh = std::sqrt(row_min[i]) * inv_scale;
+    if (dh <= o.neighbourhood) strongest[i] = std::exp(-dh * wfactor / o.sigma2);
+  }
+
+  // Edges with d̂ ≤ neighbourhood and w ≥ tolerance × min(strongest), per row, joined in row order.
+  std::vector<std::vector<WeightedEdge>> rows(static_cast<std::size_t>(n));
+  std::vector<std::size_t> row_neighbours(static_cast<std::size_t>(n), 0);
+#pragma omp parallel
+  {
+    std::vector<double> d2(static_cast<std::size_t>(n));
+#pragma omp for schedule(dynamic, 16)
+    for (int i = 0; i < n; ++i) {
+      squared_distance_row(zt, n, dim, i, i + 1, d2.data());
+      rows[i].reserve(static_cast<std::size_t>(n - i - 1));  // no regrowth (page faults dominate)
+      std::size_t neighbours = 0;
+      for (int j = i + 1; j < n; ++j) {
+        const double dh = std::sqrt(d2[j - i - 1]) * inv_scale;
+        if (dh > o.neighbourhood) continue;
+        ++neighbours;
+        const double w = std::exp(-dh * wfactor / o.sigma2);
+        if (w > 0.0 && w >= o.weight_tolerance * std::min(strongest[i], strongest[j])) rows[i].push_back({i, j, w});
+      }
+      row_neighbours[i] = neighbours;
+    }
+  }
+  AffinityGraph g;
+  g.self_loop.assign(static_cast<std::size_t>(n), 1.0);
+  std::size_t total = 0, neighbours = 0;
+  for (int i = 0; i < n; ++i) total += rows[i].size(), neighbours += row_neighbours[i];
+  g.edges.reserve(total);
+  for (auto& r : rows) g.edges.insert(g.edges.end(), r.begin(), r.end());
+  if (result) {
+    result->max_distance = max_d;
+    result->weight_distance_scale = weight_d;
+    result->neighbour_pairs = neighbours;
+    result->edges_kept = total;
+  }
+  return g;
+}
+
+SaliencyResult saliency(Mesh& mesh, const SaliencyOptions& o) {
+  check_options(o);
+  Timer timer;
+  const auto hz = props::require(mesh, props::zernike, "saliency");
+  const auto hs = props::require(mesh, props::segment, "saliency");
+  const auto hp = props::require(mesh, props::patch, "saliency");
+  const std::size_t nv = mesh.n_vertices();
+
+  std::vector<int> vertex_patch(nv), vertex_segment(nv);
+  for (auto v : mesh.vertices()) vertex_patch[v.idx()] = mesh.property(hp, v), vertex_segment[v.idx()] = mesh.property(hs, v);
+  SaliencyResult r;
+  r.patch_ids = distinct_ids(vertex_patch);
+  const int n = static_cast<int>(r.patch_ids.size());
+  if (n == 0) throw InputError("saliency: no vertex belongs to a patch (meshsal.patch is negative everywhere)");
+  r.patches = static_cast<std::size_t>(n);
+
+  // Patch descriptors (means in double, summed in vertex order) and each patch's segment.
+  std::size_t dim = 0;
+  for (auto v : mesh.vertices())
+    if (vertex_patch[v.idx()] >= 0) { dim = mesh.property(hz, v).size(); break; }
+  if (dim == 0) throw InputError("saliency: meshsal.zernike is empty (run meshsal-describe first)");
+  std::vector<double> z(static_cast<std::size_t>(n) * dim, 0.0);
+  std::vector<int> count(static_cast<std::size_t>(n), 0), patch_segment(static_cast<std::size_t>(n), -1);
+  std::vector<int> dense(nv, -1);
+  for (auto v : mesh.vertices()) {
+    const int id = vertex_patch[v.idx()];
+    if (id < 0) continue;
+    const int p = dense[v.idx()] = rank_of(r.patch_ids, id);
+    const std::vector<float>& d = mesh.property(hz, v);
+    if (d.size() != dim)
+      throw InputError("saliency: vertex " + std::to_string(v.idx()) + " has a descriptor of length " +
+                       std::to_string(d.size()) + ", others " + std::to_string(dim));
+    for (std::size_t k = 0; k < dim; ++k) {
+      if (!std::isfinite(d[k])) throw InputError("saliency: vertex " + std::to_string(v.idx()) + " has a non-finite descriptor");
+      z[p * dim + k] += d[k];
+    }
+    ++count[p];
+    const int s = vertex_segment[v.idx()];
+    if (s < 0) throw InputError("saliency: vertex " + std::to_string(v.idx()) + " has a patch but no segment");
+    if (patch_segment[p] < 0) patch_segment[p] = s;
+    if (patch_segment[p] != s)
+      throw InputError("saliency: patch " + std::to_string(id) + " spans segments " +
+                       std::to_string(patch_segment[p]) + " and " + std::to_string(s) +
+                       " (every patch must lie inside one segment)");
+  }
+  for (int p = 0; p < n; ++p)
+    for (std::size_t k = 0; k < dim; ++k) z[p * dim + k] /= count[p];
+
+  // Background seeds: the patches of the segment with the smallest feature variance (eq. 4).
+  const std::vector<int> segment_ids = distinct_ids(patch_segment);
+  const int ns = static_cast<int>(segment_ids.size());
+  r.segments = static_cast<std::size_t>(ns);
+  std::vector<int> seg_of(static_cast<std::size_t>(n));
+  std::vector<int> seg_patches(static_cast<std::size_t>(ns), 0);
+  std::vector<double> seg_mean(static_cast<std::size_t>(ns) * dim, 0.0), seg_var(static_cast<std::size_t>(ns), 0.0);
+  for (int p = 0; p < n; ++p) {
+    const int s = seg_of[p] = rank_of(segment_ids, patch_segment[p]);
+    ++seg_patches[s];
+    for (std::size_t k = 0; k < dim; ++k) seg_mean[s * dim + k] += z[p * dim + k];
+  }
+  for (int s = 0; s < ns; ++s)
+    for (std::size_t k = 0; k < dim; ++k) seg_mean[s * dim + k] /= seg_patches[s];
+  for (int p = 0; p < n; ++p)
+    seg_var[seg_of[p]] += squared_distance(&z[p * dim], &seg_mean[seg_of[p] * dim], dim);
+  const int largest = *std::max_element(seg_patches.begin(), seg_patches.end());
+  int min_patches = o.min_segment_patches;
+  if (largest < min_patches) {
+    log_warning("saliency: no segment has " + std::to_string(min_patches) +
+                " patches; background seeds chosen among segments with " + std::to_string(largest));
+    min_patches = largest;
+  }
+  int best = -1;
+  for (int s = 0; s < ns; ++s) {
+    if (seg_patches[s] < min_patches) continue;
+    seg_var[s] /= seg_patches[s];
+    if (best < 0 || seg_var[s] < seg_var[best]) best = s;
+  }
+  r.background_segment = segment_ids[best];
+  std::vector<int> background_seeds;
+  for (int p = 0; p < n; ++p)
+    if (seg_of[p] == best) background_seeds.push_back(p);
+  r.background_seeds = background_seeds.size();
+
+  // The two passes share the graph.
+  const AffinityGraph g = patch_graph(z, dim, o, &r);
+  AbsorbedTimeReport rep;
+  std::vector<double> y = absorbed_time(g, background_seeds, o.solver, &rep);
+  r.unreachable_background = rep.unreachable;
+  clamp_unreachable(y);  // the seeds themselves are always absorbed
+  r.background = min_max_normalised(y);
+
+  double mean = 0.0;
+  for (double s : r.background) mean += s;
+  mean /= n;
+  std::vector<int> foreground_seeds;
+  for (int p = 0; p < n; ++p)
+    if (r.background[p] > mean) foreground_seeds.push_back(p);
+  r.foreground_seeds = foreground_seeds.size();
+  std::vector<double> yf = absorbed_time(g, foreground_seeds, o.solver, &rep);
+  r.unreachable_foreground = rep.unreachable;
+  r.foreground.assign(static_cast<std::size_t>(n), 0.0);
+  if (clamp_unreachable(yf)) {
+    const std::vector<double> t = min_max_normalised(yf);
+    for (int p = 0; p < n; ++p) r.foreground[p] = 1.0 - t[p];
+  } else {
+    log_warning("saliency: the background map is constant, so there is no foreground; S_f = 0");
+  }
+  if (r.unreachable_background || r.unreachable_foreground)
+    log_warning("saliency: " + std::to_string(r.unreachable_background) + " (background pass) and " +
+                std::to_string(r.unreachable_foreground) +
+                " (foreground pass) patches share no graph component with a seed; they get S_b = 1, S_f = 0");
+
+  // Per-vertex output: each vertex its patch's values.
+  const auto hb = props::get_or_add(mesh, props::saliency_background);
+  const auto hf = props::get_or_add(mesh, props::saliency_foreground);
+  const auto hseed = props::get_or_add(mesh, props::seed);
+  std::vector<int> flags(static_cast<std::size_t>(n), 0);
+  for (int p : background_seeds) flags[p] |= 1;
+  for (int p : foreground_seeds) flags[p] |= 2;
+  for (auto v : mesh.vertices()) {
+    const int p = dense[v.idx()];
+    mesh.property(hb, v) = p < 0 ? 0.0f : static_cast<float>(r.background[p]);
+    mesh.property(hf, v) = p < 0 ? 0.0f : static_cast<float>(r.foreground[p]);
+    mesh.property(hseed, v) = p < 0 ? 0 : flags[p];
+  }
+
+  RunRecord rec("saliency");
+  rec.option("sigma2", o.sigma2)
+      .option("neighbourhood", o.neighbourhood)
+      .option("weight_tolerance", o.weight_tolerance)
+      .option("min_segment_patches", o.min_segment_patches)
+      .option("solver", solver_name(o.solver))
+      .result("patches", static_cast<long long>(r.patches))
+      .result("segments", static_cast<long long>(r.segments))
+      .result("background_segment", r.background_segment)
+      .result("background_seeds", static_cast<long long>(r.background_seeds))
+      .result("foreground_seeds", static_cast<long long>(r.foreground_seeds))
+      .result("max_distance", r.max_distance)
+      .result("neighbour_pairs", static_cast<long long>(r.neighbour_pairs))
+      .result("edges_kept", static_cast<long long>(r.edges_kept))
+      .result("unreachable_background", static_cast<long long>(r.unreachable_background))
+      .result("unreachable_foreground", static_cast<long long>(r.unreachable_foreground));
+  if (o.distance_scale == DistanceScale::Median)  // default records stay byte-identical
+    rec.option("distance_scale", "median").result("weight_distance_scale", r.weight_distance_scale);
+  store_run_record(mesh, rec);
+  std::ostringstream msg;
+  msg << "saliency: " << n << " patches, " << r.background_seeds << " background and "
+      << r.foreground_seeds << " foreground seeds, " << r.edges_kept << " of " << r.neighbour_pairs
+      << " graph edges kept, " << timer.seconds() << " s";
+  log_info(msg.str());
+  return r;
+}
+
+}  // namespace meshsal

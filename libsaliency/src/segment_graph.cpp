@@ -1,0 +1,208 @@
+#include "segment_graph.h"
+
+#include <meshsal/geometry.h>
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <numeric>
+#include <queue>
+#include <tuple>
+#include <utility>
+
+namespace meshsal {
+namespace detail {
+
+VertexGraph build_vertex_graph(const Mesh& mesh, const SegmentOptions& o) {
+  VertexGraph g;
+  const int n = static_cast<int>(mesh.n_vertices());
+  g.point.resize(n);
+  for (auto v : mesh.vertices()) g.point[v.idx()] = mesh.point(v);
+  g.start.assign(n + 1, 0);
+  for (auto v : mesh.vertices()) g.start[v.idx() + 1] = static_cast<int>(mesh.valence(v));
+  std::partial_sum(g.start.begin(), g.start.end(), g.start.begin());
+  g.adj.resize(g.start[n]);
+  for (auto v : mesh.vertices()) {
+    int k = g.start[v.idx()];
+    for (auto u : mesh.vv_range(v)) g.adj[k++] = u.idx();
+  }
+
+  const std::vector<Vec3> normal = vertex_normals(mesh);
+  double sum = 0;
+  for (auto e : mesh.edges()) sum += (normal[e.v0().idx()] - normal[e.v1().idx()]).sqrnorm();
+  const double mean = mesh.n_edges() ? sum / static_cast<double>(mesh.n_edges()) : 0.0;
+  // a mesh whose normals are all equal (a plane) has no preferred cut: every weight is 1
+  const double scale = mean > 0 ? o.eta / mean : 0.0;
+  g.length.resize(g.adj.size());
+  g.weight.resize(g.adj.size());
+#pragma omp parallel for schedule(static)
+  for (int v = 0; v < n; ++v)
+    for (int k = g.start[v]; k < g.start[v + 1]; ++k) {
+      const int u = g.adj[k];
+      const Vec3 dp = g.point[u] - g.point[v], dn = normal[u] - normal[v];
+      // normals turn towards each other across a concave edge: (n_u − n_v)·(p_u − p_v) < 0
+      const double factor = OpenMesh::dot(dn, dp) < 0 ? o.concave_factor : 1.0;
+      g.length[k] = dp.norm();
+      g.weight[k] = std::exp(-scale * factor * dn.sqrnorm());
+    }
+
+  g.area.assign(n, 0.0);
+  for (auto f : mesh.faces()) {
+    const double a = face_area_normal(mesh, f).norm() / 6.0;  // a third of half the cross product
+    for (auto v : mesh.fv_range(f)) g.area[v.idx()] += a;
+  }
+  return g;
+}
+
+int connected_pieces(const VertexGraph& g, const std::vector<int>& label, std::vector<int>& piece) {
+  const int n = g.n();
+  piece.assign(n, -1);
+  std::vector<int> stack;
+  int count = 0;
+  for (int s = 0; s < n; ++s) {
+    if (piece[s] >= 0 || label[s] < 0) continue;
+    piece[s] = count;
+    stack.push_back(s);
+    while (!stack.empty()) {
+      const int v = stack.back();
+      stack.pop_back();
+      for (int k = g.start[v]; k < g.start[v + 1]; ++k) {
+        const int u = g.adj[k];
+        if (piece[u] < 0 && label[u] == label[s]) piece[u] = count, stack.push_back(u);
+      }
+    }
+    ++count;
+  }
+  return count;
+}
+
+std::vector<int> farthest_point_seeds(const VertexGraph& g, const std::vector<double>& edge_cost,
+                                      const std::vector<int>& nodes,
+                                      const std::vector<int>& region_of, int region, int count,
+                                      std::vector<double>& dist, std::vector<int>& nearest) {
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  using Entry = std::pair<double, int>;
+  std::vector<int> seeds;
+  if (nodes.empty() || count <= 0) return seeds;
+  count = std::min<int>(count, static_cast<int>(nodes.size()));
+  for (int v : nodes) dist[v] = inf, nearest[v] = -1;
+
+  // The next seed is the farthest node of the cell with the largest such distance. Each cell
+  // keeps the nodes its growth settled (pruned of those taken by later seeds) and its farthest
+  // node; only cells that lose their farthest node need a rescan. A heap of vertex distances
+  // would instead pile up one stale entry per update, and popping those dominates on big meshes.
+  std::vector<std::vector<int>> members;
+  std::vector<int> farthest_node, version;
+  using CellEntry = std::tuple<double, int, int>;  // distance, cell, version
+  std::priority_queue<CellEntry> cells;
+  std::vector<int> dirty;
+  std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> front;
+  // Dijkstra from s, lowering the distances that s improves (the incremental Voronoi update)
+  auto grow = [&](int s, int index) {
+    if (index >= 0 && nearest[s] >= 0) dirty.push_back(nearest[s]);  // s was its cell's farthest
+    dist[s] = 0;
+    nearest[s] = index;
+    front.emplace(0.0, s);
+    while (!front.empty()) {
+      const auto [d, v] = front.top();
+      front.pop();
+      if (d > dist[v]) continue;
+      if (index >= 0) members[index].push_back(v);
+      for (int k = g.start[v]; k < g.start[v + 1]; ++k) {
+        const int u = g.adj[k];
+        const double du = d + edge_cost[k];
+        if (region_of[u] == region && du < dist[u]) {
+          const int old = nearest[u];
+          if (old >= 0 && old != index && farthest_node[old] == u) dirty.push_back(old);
+          dist[u] = du;
+          nearest[u] = index;
+          front.emplace(du, u);
+        }
+      }
+    }
+  };
+  auto rescan = [&](int c) {
+    std::vector<int>& m = members[c];
+    m.erase(std::remove_if(m.begin(), m.end(), [&](int v) { return nearest[v] != c; }), m.end());
+    int best = -1;
+    for (int v : m)
+      if (v != seeds[c] && (best < 0 || dist[v] > dist[best])) best = v;
+    farthest_node[c] = best;
+    ++version[c];
+    if (best >= 0) cells.emplace(dist[best], c, version[c]);
+  };
+  auto add_seed = [&](int s) {
+    const int index = static_cast<int>(seeds.size());
+    seeds.push_back(s);
+    members.emplace_back();
+    farthest_node.push_back(-1);
+    version.push_back(0);
+    dirty.clear();
+    grow(s, index);
+    std::sort(dirty.begin(), dirty.end());
+    dirty.erase(std::unique(dirty.begin(), dirty.end()), dirty.end());
+    for (int c : dirty) rescan(c);
+    rescan(index);
+  };
+
+  // the first seed: the node farthest from nodes[0], an extremity rather than an arbitrary vertex
+  grow(nodes[0], -1);
+  int first = nodes[0];
+  for (int v : nodes)
+    if (dist[v] > dist[first] && dist[v] < inf) first = v;
+  for (int v : nodes) dist[v] = inf, nearest[v] = -1;
+
+  add_seed(first);
+  std::size_t unreached = 0;  // nodes not reached yet (another component) come first
+  while (static_cast<int>(seeds.size()) < count) {
+    while (unreached < nodes.size() && dist[nodes[unreached]] < inf) ++unreached;
+    int next = unreached < nodes.size() ? nodes[unreached] : -1;
+    while (next < 0 && !cells.empty()) {
+      const auto [d, c, ver] = cells.top();
+      cells.pop();
+      if (ver == version[c]) next = farthest_node[c];
+    }
+    if (next < 0) break;  // cannot happen while count <= |nodes|, but never loop forever
+    add_seed(next);
+  }
+  return seeds;
+}
+
+double ncut_of(const VertexGraph& g, const std::vector<int>& label) {
+  int k = 0;
+  for (int v = 0; v < g.n(); ++v) k = std::max(k, label[v] + 1);
+  std::vector<double> cut(k, 0.0), vol(k, 0.0);
+  for (int v = 0; v < g.n(); ++v)
+    for (int e = g.start[v]; e < g.start[v + 1]; ++e) {
+      vol[label[v]] += g.weight[e];
+      if (label[g.adj[e]] != label[v]) cut[label[v]] += g.weight[e];
+    }
+  double ncut = 0;
+  for (int s = 0; s < k; ++s)
+    if (vol[s] > 0) ncut += cut[s] / vol[s];
+  return ncut;
+}
+
+std::vector<int> apportion(const std::vector<double>& share, int total, int min_each,
+                           const std::vector<int>& cap) {
+  const std::size_t n = share.size();
+  std::vector<int> count(n, 0);
+  const double sum = std::accumulate(share.begin(), share.end(), 0.0);
+  if (n == 0) return count;
+  std::vector<std::pair<double, std::size_t>> remainder(n);
+  int given = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double quota = sum > 0 ? total * share[i] / sum : static_cast<double>(total) / n;
+    count[i] = static_cast<int>(std::floor(quota));
+    given += count[i];
+    remainder[i] = {-(quota - count[i]), i};  // largest remainder first, then lowest index
+  }
+  std::sort(remainder.begin(), remainder.end());
+  for (std::size_t r = 0; r < n && given < total; ++r, ++given) ++count[remainder[r].second];
+  for (std::size_t i = 0; i < n; ++i) count[i] = std::min(std::max(count[i], min_each), cap[i]);
+  return count;
+}
+
+}  // namespace detail
+}  // namespace meshsal

@@ -1,0 +1,170 @@
+// The patches: SLIC-like clusters of geodesic distance and Zernike descriptor inside each segment.
+#include "segment_graph.h"
+
+#include <meshsal/log.h>
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <queue>
+#include <string>
+#include <tuple>
+
+namespace meshsal {
+namespace detail {
+namespace {
+
+// Median of ‖z_u − z_v‖ / |uv| over the mesh's edges: how fast descriptors typically change
+// along the surface; 0 when they do not change (or no edge has a length).
+double median_descriptor_gradient(const VertexGraph& g, const std::vector<float>& z, int dim) {
+  std::vector<double> gradient;
+  gradient.reserve(g.adj.size() / 2);
+  for (int v = 0; v < g.n(); ++v)
+    for (int e = g.start[v]; e < g.start[v + 1]; ++e) {
+      const int u = g.adj[e];
+      if (u <= v || !(g.length[e] > 0)) continue;
+      double d2 = 0;
+      for (int c = 0; c < dim; ++c) {
+        const double d = static_cast<double>(z[static_cast<std::size_t>(u) * dim + c]) -
+                         z[static_cast<std::size_t>(v) * dim + c];
+        d2 += d * d;
+      }
+      gradient.push_back(std::sqrt(d2) / g.length[e]);
+    }
+  if (gradient.empty()) return 0.0;
+  auto mid = gradient.begin() + static_cast<std::ptrdiff_t>(gradient.size() / 2);
+  std::nth_element(gradient.begin(), mid, gradient.end());
+  return *mid;
+}
+
+// The patches of one segment (its `members`, sorted). Writes each member's patch index within
+// the segment to `local`; `key` is scratch. Touches only the members, so segments can run in
+// parallel on shared arrays.
+void segment_patches(const VertexGraph& g, const std::vector<int>& segment, int s,
+                     const std::vector<int>& members, int count, const std::vector<float>& z,
+                     int dim, double alpha, int iterations, std::vector<double>& key,
+                     std::vector<int>& nearest, std::vector<int>& local) {
+  std::vector<int> centre = farthest_point_seeds(g, g.length, members, segment, s, count, key, nearest);
+  const int n_patches = static_cast<int>(centre.size());
+  std::vector<double> zc(static_cast<std::size_t>(n_patches) * dim);
+  for (int p = 0; p < n_patches; ++p)
+    for (int c = 0; c < dim; ++c)
+      zc[static_cast<std::size_t>(p) * dim + c] = z[static_cast<std::size_t>(centre[p]) * dim + c];
+
+  auto descriptor_distance = [&](int v, int p) {
+    double d2 = 0;
+    for (int c = 0; c < dim; ++c) {
+      const double d = z[static_cast<std::size_t>(v) * dim + c] - zc[static_cast<std::size_t>(p) * dim + c];
+      d2 += d * d;
+    }
+    return std::sqrt(d2);
+  };
+  // (key, geodesic distance, vertex, patch), smallest key first
+  using Entry = std::tuple<double, double, int, int>;
+  std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> front;
+  auto relax = [&](int v, double geodesic, int p) {
+    for (int e = g.start[v]; e < g.start[v + 1]; ++e) {
+      const int u = g.adj[e];
+      if (segment[u] != s || local[u] >= 0) continue;
+      const double gu = geodesic + g.length[e];
+      const double du = alpha > 0 ? alpha * descriptor_distance(u, p) : 0.0;
+      const double k = std::sqrt(gu * gu + du * du);
+      if (k < key[u]) key[u] = k, front.emplace(k, gu, u, p);
+    }
+  };
+  // Each vertex joins the patch whose growth reaches it with the smallest key. The centres are
+  // fixed first, so no patch is empty, and a vertex only joins from an adjacent member: patches
+  // are connected.
+  auto grow = [&] {
+    for (int v : members) key[v] = std::numeric_limits<double>::infinity(), local[v] = -1;
+    for (int p = 0; p < n_patches; ++p) local[centre[p]] = p;
+    for (int p = 0; p < n_patches; ++p) relax(centre[p], 0.0, p);
+    while (!front.empty()) {
+      const auto [k, geodesic, v, p] = front.top();
+      front.pop();
+      if (local[v] >= 0) continue;
+      local[v] = p;
+      relax(v, geodesic, p);
+    }
+  };
+
+  grow();
+  std::vector<double> weight(n_patches);
+  std::vector<Vec3> centroid(n_patches);
+  std::vector<double> best(n_patches);
+  for (int it = 0; it < iterations; ++it) {
+    // SLIC's update: the centre moves to the member nearest the patch's area centroid and
+    // carries the patch's mean descriptor (the patch descriptor of the saliency stage)
+    std::fill(weight.begin(), weight.end(), 0.0);
+    std::fill(centroid.begin(), centroid.end(), Vec3(0, 0, 0));
+    std::fill(zc.begin(), zc.end(), 0.0);
+    std::vector<int> size(n_patches, 0);
+    for (int v : members) {
+      const int p = local[v];
+      const double w = g.area[v] > 0 ? g.area[v] : 1e-300;  // zero-area vertices still count
+      weight[p] += w;
+      centroid[p] += w * g.point[v];
+      ++size[p];
+      for (int c = 0; c < dim; ++c) zc[static_cast<std::size_t>(p) * dim + c] += z[static_cast<std::size_t>(v) * dim + c];
+    }
+    for (int p = 0; p < n_patches; ++p) {
+      centroid[p] /= weight[p];
+      for (int c = 0; c < dim; ++c) zc[static_cast<std::size_t>(p) * dim + c] /= size[p];
+    }
+    std::fill(best.begin(), best.end(), std::numeric_limits<double>::infinity());
+    for (int v : members) {
+      const int p = local[v];
+      const double d = (g.point[v] - centroid[p]).sqrnorm();
+      if (d < best[p]) best[p] = d, centre[p] = v;
+    }
+    grow();
+  }
+}
+
+}  // namespace
+
+std::vector<int> grow_patches(const VertexGraph& g, const std::vector<int>& segment,
+                              int n_segments, const std::vector<float>& z, int dim,
+                              const SegmentOptions& o, int& count) {
+  const int n = g.n();
+  std::vector<std::vector<int>> members(n_segments);
+  std::vector<double> area(n_segments, 0.0);
+  int nodes = 0;
+  for (int v = 0; v < n; ++v)
+    if (segment[v] >= 0) members[segment[v]].push_back(v), area[segment[v]] += g.area[v], ++nodes;
+  std::vector<int> cap(n_segments);
+  for (int s = 0; s < n_segments; ++s) cap[s] = static_cast<int>(members[s].size());
+
+  int total = o.patches;
+  if (total > nodes) {
+    log_warning("segment: " + std::to_string(total) + " patches requested, the mesh has " +
+                std::to_string(nodes) + " vertices on faces: using " + std::to_string(nodes));
+    total = nodes;
+  }
+  const std::vector<int> per_segment = apportion(area, total, o.min_patches_per_segment, cap);
+  std::vector<int> offset(n_segments + 1, 0);
+  for (int s = 0; s < n_segments; ++s) offset[s + 1] = offset[s] + per_segment[s];
+  count = offset[n_segments];
+  if (count > total)
+    log_warning("segment: " + std::to_string(count) + " patches instead of " + std::to_string(total) +
+                ": every segment gets at least " + std::to_string(o.min_patches_per_segment));
+
+  const double gradient = median_descriptor_gradient(g, z, dim);
+  const double alpha = gradient > 0 ? o.descriptor_weight / gradient : 0.0;
+  std::vector<double> key(n);
+  std::vector<int> nearest(n), local(n, -1);
+  // segments are independent and each is computed sequentially: the same ids for any thread count
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int s = 0; s < n_segments; ++s)
+    segment_patches(g, segment, s, members[s], per_segment[s], z, dim, alpha, o.patch_iterations,
+                    key, nearest, local);
+
+  std::vector<int> patch(n, -1);
+  for (int v = 0; v < n; ++v)
+    if (segment[v] >= 0) patch[v] = offset[segment[v]] + local[v];
+  return patch;
+}
+
+}  // namespace detail
+}  // namespace meshsal

@@ -1,0 +1,53 @@
+#!/usr/bin/env bash
+# Installs what meshsal needs (Debian 12 packages, only those missing), configures and builds.
+#   scripts/setup.sh                  install + Release build in build/
+#   scripts/setup.sh --test           ... then run the whole test suite (ctest)
+#   scripts/setup.sh --sanitize       AddressSanitizer + UndefinedBehaviorSanitizer build (build-asan/)
+#   scripts/setup.sh --build-dir DIR  another build folder
+# Warnings are errors when MESHSAL_WERROR=ON (CI sets it).
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+
+build_dir=build
+run_tests=0
+sanitize=0
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --test) run_tests=1 ;;
+    --sanitize) sanitize=1 ;;
+    --build-dir) build_dir="$2"; shift ;;
+    -h|--help) sed -n '2,8p' "$0"; exit 0 ;;
+    *) echo "setup.sh: unknown option $1" >&2; exit 64 ;;
+  esac
+  shift
+done
+if [ "$sanitize" = 1 ] && [ "$build_dir" = build ]; then build_dir=build-asan; fi
+
+packages=(cmake make g++ libopenmesh-dev libeigen3-dev libsuitesparse-dev libcli11-dev catch2
+          libspectra-dev libpng-dev)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  sudo=""
+  [ "$(id -u)" -eq 0 ] || sudo="sudo"
+  echo "setup.sh: installing ${missing[*]}" >&2
+  $sudo apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >&2
+fi
+
+config=(-DCMAKE_BUILD_TYPE=Release -DMESHSAL_WERROR="${MESHSAL_WERROR:-OFF}")
+if [ "$sanitize" = 1 ]; then
+  config=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DMESHSAL_SANITIZE=address,undefined
+          -DMESHSAL_BUILD_BENCHMARKS=OFF -DMESHSAL_WERROR="${MESHSAL_WERROR:-OFF}")
+fi
+cmake -S . -B "$build_dir" "${config[@]}" >&2
+cmake --build "$build_dir" -j "$(nproc)" >&2
+
+if [ "$run_tests" = 1 ]; then
+  if [ "$sanitize" = 1 ]; then
+    export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+  fi
+  ctest --test-dir "$build_dir" --output-on-failure -j "$(nproc)"
+fi

@@ -1,0 +1,375 @@
+// Tests of the saliency stage: the absorbing-chain solver against closed forms and a dense solve,
+// the unreachable-component rule, seeds, and the stage's contract on procedural meshes.
+#include "helpers.h"
+
+#include <meshsal/error.h>
+#include <meshsal/markov.h>
+#include <meshsal/properties.h>
+#include <meshsal/saliency.h>
+
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <random>
+
+using namespace meshsal;
+
+namespace {
+
+// Path 0 – 1 – 2 with self-loops 1, W_01 = a, W_12 = b, node 0 absorbing (A = W[:, {0}]).
+// Row sums W·1 = (1+a, 1+a+b, 1+b), A·1 = (1, a, 0), so D = diag(2+a, 1+2a+b, 1+b) and
+// (D − W)·y = D·1 reads
+//   (1+a)·y0 − a·y1           = 2 + a
+//   −a·y0 + (2a+b)·y1 − b·y2  = 1 + 2a + b
+//            −b·y1 + b·y2     = 1 + b
+// The last row gives y2 = y1 + (1+b)/b; in the middle row −a·y0 + 2a·y1 = 2 + 2a + 2b, so
+// y1 = y0/2 + (1+a+b)/a; the first row then gives (1 + a/2)·y0 = 3 + 2a + b.
+// For a = b = 1: y = (4, 5, 7). Check by first-step analysis on P = D⁻¹[W A]:
+//   y0 = 1 + (y0 + y1)/3 = 1 + 9/3 = 4, y1 = 1 + (y0 + y1 + y2)/4 = 1 + 16/4 = 5, y2 = 1 + (y1 + y2)/2 = 7.
+std::array<double, 3> path_closed_form(double a, double b) {
+  const double y0 = (3 + 2 * a + b) / (1 + a / 2);
+  const double y1 = y0 / 2 + (1 + a + b) / a;
+  const double y2 = y1 + (1 + b) / b;
+  return {y0, y1, y2};
+}
+
+AffinityGraph path_graph(double a, double b) {
+  AffinityGraph g;
+  g.self_loop = {1, 1, 1};
+  g.edges = {{0, 1, a}, {1, 2, b}};
+  return g;
+}
+
+// n descriptors along a curve in 25-dimensional space (plus noise): a connected descriptor graph
+// after weights below 1e-16 are dropped, as on real meshes.
+std::vector<double> curve_descriptors(int n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::normal_distribution<double> noise(0, 0.01);
+  std::vector<double> z(static_cast<std::size_t>(n) * 25);
+  for (int i = 0; i < n; ++i) {
+    const double t = u(rng);
+    for (int k = 0; k < 25; ++k) z[i * 25 + k] = std::sin(t * (k + 1) * 0.7) + noise(rng);
+  }
+  return z;
+}
+
+// The paper's formulas with dense matrices: D = diag(W·1 + A·1), system D − W, right side D·1.
+Eigen::MatrixXd dense_W(const AffinityGraph& g) {
+  const int n = g.size();
+  Eigen::MatrixXd W = Eigen::MatrixXd::Zero(n, n);
+  for (int i = 0; i < n; ++i) W(i, i) = g.self_loop[i];
+  for (const auto& e : g.edges) W(e.i, e.j) = W(e.j, e.i) = e.weight;
+  return W;
+}
+Eigen::VectorXd dense_rhs(const AffinityGraph& g, const std::vector<int>& seeds) {
+  const Eigen::MatrixXd W = dense_W(g);
+  Eigen::MatrixXd A(W.rows(), static_cast<Eigen::Index>(seeds.size()));
+  for (std::size_t k = 0; k < seeds.size(); ++k) A.col(static_cast<Eigen::Index>(k)) = W.col(seeds[k]);
+  return W.rowwise().sum() + A.rowwise().sum();
+}
+Eigen::MatrixXd dense_system(const AffinityGraph& g, const std::vector<int>& seeds) {
+  return Eigen::MatrixXd(dense_rhs(g, seeds).asDiagonal()) - dense_W(g);
+}
+Eigen::VectorXd dense_absorbed_time(const AffinityGraph& g, const std::vector<int>& seeds) {
+  return dense_system(g, seeds).llt().solve(dense_rhs(g, seeds));
+}
+// The same in extended precision (64-bit mantissa), the reference both double solves are judged by.
+Eigen::VectorXd extended_absorbed_time(const AffinityGraph& g, const std::vector<int>& seeds) {
+  using MatrixL = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;
+  using VectorL = Eigen::Matrix<long double, Eigen::Dynamic, 1>;
+  const int n = g.size();
+  MatrixL W = MatrixL::Zero(n, n);
+  for (int i = 0; i < n; ++i) W(i, i) = g.self_loop[i];
+  for (const auto& e : g.edges) W(e.i, e.j) = W(e.j, e.i) = e.weight;
+  VectorL d = W.rowwise().sum();
+  for (int s : seeds) d += W.col(s);
+  const MatrixL M = MatrixL(d.asDiagonal()) - W;
+  return M.llt().solve(d).cast<double>();
+}
+
+
+// A plane grid whose vertices carry a procedural partition: segments are blocks of seg×seg
+// cells, patches blocks of patch×patch cells (patch divides seg), and every vertex the descriptor
+// `z(patch)` (length 25).
+Mesh partitioned_grid(int n, int seg, int patch, const std::function<std::vector<float>(int)>& z) {
+  Mesh m = test::plane_grid(n);
+  auto hz = props::get_or_add(m, props::zernike);
+  auto hs = props::get_or_add(m, props::segment);
+  auto hp = props::get_or_add(m, props::patch);
+  const int patches_per_row = (n + patch) / patch;
+  const int segments_per_row = (n + seg) / seg;
+  for (auto v : m.vertices()) {
+    const int i = v.idx() % (n + 1), j = v.idx() / (n + 1);
+    const int p = (j / patch) * patches_per_row + i / patch;
+    m.property(hp, v) = p;
+    m.property(hs, v) = (j / seg) * segments_per_row + i / seg;
+    m.property(hz, v) = z(p);
+  }
+  return m;
+}
+
+}  // namespace
+
+TEST_CASE("absorbed time of a three-node path matches the closed form") {
+  for (auto [a, b] : {std::pair{1.0, 1.0}, std::pair{0.5, 0.25}, std::pair{1e-3, 0.9}}) {
+    const auto expected = path_closed_form(a, b);
+    for (auto solver : {MarkovSolver::Auto, MarkovSolver::Cholesky, MarkovSolver::Dense,
+                        MarkovSolver::ConjugateGradient}) {
+      const std::vector<double> y = absorbed_time(path_graph(a, b), {0}, solver);
+      for (int i = 0; i < 3; ++i) CHECK(y[i] == Approx(expected[i]).epsilon(1e-12));
+    }
+  }
+  const std::vector<double> y = absorbed_time(path_graph(1, 1), {0});
+  CHECK(y[0] == Approx(4.0).epsilon(1e-14));
+  CHECK(y[1] == Approx(5.0).epsilon(1e-14));
+  CHECK(y[2] == Approx(7.0).epsilon(1e-14));
+}
+
+TEST_CASE("an isolated absorbing node has absorbed time 2, repeated seeds count once") {
+  // W = [1], A = [1]: D = 2, (D − W)·y = 2 → y = 2 (it stays with probability 1/2 per step).
+  AffinityGraph g;
+  g.self_loop = {1};
+  CHECK(absorbed_time(g, {0})[0] == Approx(2.0));
+  CHECK(absorbed_time(g, {0, 0})[0] == Approx(2.0));
+}
+
+TEST_CASE("absorbed times are at least 1 and smallest at the seeds") {
+  // Seeds as the paper picks them: a group of mutually similar patches (here the 20 nearest to
+  // patch 0 in descriptor space). Every absorbed time is >= 1 (y = Σ_k Q^k·1 ≥ 1), and the seeds,
+  // one step from their duplicates, are absorbed first.
+  const int n = 300;
+  const std::vector<double> z = curve_descriptors(n, 1);
+  std::vector<std::pair<double, int>> by_distance;
+  for (int i = 0; i < n; ++i) {
+    double d = 0;
+    for (int k = 0; k < 25; ++k) d += (z[i * 25 + k] - z[k]) * (z[i * 25 + k] - z[k]);
+    by_distance.emplace_back(d, i);
+  }
+  std::sort(by_distance.begin(), by_distance.end());
+  std::vector<int> seeds;
+  for (int k = 0; k < 20; ++k) seeds.push_back(by_distance[k].second);
+  const AffinityGraph g = patch_graph(z, 25, SaliencyOptions{});
+  AbsorbedTimeReport rep;
+  const std::vector<double> y = absorbed_time(g, seeds, MarkovSolver::Cholesky, &rep);
+  REQUIRE(rep.unreachable == 0);
+  double seed_max = 0, other_min = 1e300;
+  for (int i = 0; i < n; ++i) {
+    CHECK(y[i] >= 1.0);
+    if (std::find(seeds.begin(), seeds.end(), i) != seeds.end()) seed_max = std::max(seed_max, y[i]);
+    else other_min = std::min(other_min, y[i]);
+  }
+  CHECK(seed_max < other_min);
+}
+
+TEST_CASE("dropping weights below 1e-16 gives the dense solution to double precision") {
+  // A blob of descriptors (a 2-D Gaussian mapped into 25-D), seeds a group at its edge. Patches
+  // in the blob's tail are joined to the rest by tiny weights only, so their absorbed times are
+  // huge (here up to ~1e8) and the system's condition number as large: no double-precision solve,
+  // dense or sparse, is more accurate than ~condition · 1e-16 there. So both are judged against an
+  // extended-precision dense solve of the full system (every weight within 2/3 kept), and the
+  // sparse one must be as accurate as the dense double one (up to a factor 4), i.e. dropping the
+  // weights costs nothing beyond rounding.
+  std::mt19937 rng(7);
+  std::normal_distribution<double> g(0, 1);
+  const int n = 400;
+  std::vector<double> basis(50), z(static_cast<std::size_t>(n) * 25);
+  for (double& b : basis) b = g(rng);
+  for (int i = 0; i < n; ++i) {
+    const double u = g(rng), v = g(rng);
+    for (int k = 0; k < 25; ++k) z[i * 25 + k] = u * basis[k] + v * basis[25 + k] + 0.05 * g(rng);
+  }
+  SaliencyOptions sparse_options, dense_options;
+  sparse_options.sigma2 = dense_options.sigma2 = 2.0 / 300.0;  // the paper's σ²: fast decay
+  dense_options.weight_tolerance = 0.0;  // every pair within 2/3 of the largest distance
+  SaliencyResult rs, rd;
+  const AffinityGraph sparse = patch_graph(z, 25, sparse_options, &rs);
+  const AffinityGraph dense = patch_graph(z, 25, dense_options, &rd);
+  CHECK(rs.edges_kept * 4 < rd.edges_kept * 3);  // the tolerance does make the system sparser
+  std::vector<int> seeds;
+  for (int i = 0; i < n; ++i)
+    if (z[i * 25] > 2.0 * std::abs(basis[0])) seeds.push_back(i);
+  REQUIRE(seeds.size() >= 3);
+  const Eigen::VectorXd exact = extended_absorbed_time(dense, seeds);
+  const Eigen::VectorXd dense_double = dense_absorbed_time(dense, seeds);
+  // error relative to each node's own time
+  auto error = [&](const Eigen::VectorXd& y) { return ((y - exact).cwiseQuotient(exact)).cwiseAbs().maxCoeff(); };
+  const double dense_error = error(dense_double);
+  for (auto solver : {MarkovSolver::Cholesky, MarkovSolver::Dense, MarkovSolver::ConjugateGradient}) {
+    const std::vector<double> y = absorbed_time(sparse, seeds, solver);
+    const double sparse_error = error(Eigen::Map<const Eigen::VectorXd>(y.data(), n));
+    INFO("solver " << static_cast<int>(solver) << ": sparse error " << sparse_error
+         << ", dense LLT error " << dense_error << ", y up to " << exact.maxCoeff() << ", "
+         << rs.edges_kept << " of " << rd.edges_kept << " edges kept");
+    CHECK(sparse_error <= std::max(4 * dense_error, 1e-14));
+  }
+}
+
+TEST_CASE("the conjugate gradients of Auto agree with the dense Cholesky, seeds included") {
+  // σ² = 0.1: a near-complete, well-conditioned graph, which Auto solves by conjugate gradients.
+  // Their stopping test bounds the componentwise backward error by 1e-13; the absorbed times must
+  // match the exact dense solve to 1e-10 relative, and so must the foreground seeds chosen from them.
+  const int n = 500;
+  const std::vector<double> z = curve_descriptors(n, 3);
+  SaliencyOptions o;
+  o.sigma2 = 0.1;
+  const AffinityGraph g = patch_graph(z, 25, o);
+  std::vector<int> seeds;
+  for (int i = 0; i < n; i += 17) seeds.push_back(i);
+  auto foreground = [&](const std::vector<double>& y) {
+    const std::vector<double> s = min_max_normalised(y);
+    double mean = 0;
+    for (double v : s) mean += v;
+    mean /= n;
+    std::vector<int> f;
+    for (int i = 0; i < n; ++i)
+      if (s[i] > mean) f.push_back(i);
+    return f;
+  };
+  const std::vector<double> dense = absorbed_time(g, seeds, MarkovSolver::Dense);
+  const std::vector<double> fast = absorbed_time(g, seeds, MarkovSolver::Auto);
+  const std::vector<double> cg = absorbed_time(g, seeds, MarkovSolver::ConjugateGradient);
+  double worst = 0, worst_cg = 0;
+  for (int i = 0; i < n; ++i) {
+    worst = std::max(worst, std::abs(fast[i] - dense[i]) / dense[i]);
+    worst_cg = std::max(worst_cg, std::abs(cg[i] - dense[i]) / dense[i]);
+  }
+  CHECK(worst <= 1e-10);
+  CHECK(worst_cg <= 1e-10);
+  const std::vector<int> fseeds = foreground(dense);
+  REQUIRE(fseeds == foreground(fast));
+  const std::vector<double> fdense = absorbed_time(g, fseeds, MarkovSolver::Dense);
+  const std::vector<double> ffast = absorbed_time(g, fseeds, MarkovSolver::Auto);
+  worst = 0;
+  for (int i = 0; i < n; ++i) worst = std::max(worst, std::abs(ffast[i] - fdense[i]) / fdense[i]);
+  CHECK(worst <= 1e-10);
+}
+
+TEST_CASE("a component without an absorbing node gets infinite time, never NaN") {
+  // two components: {0,1,2} holds the seed, {3,4} does not
+  AffinityGraph g;
+  g.self_loop = {1, 1, 1, 1, 1};
+  g.edges = {{0, 1, 1}, {1, 2, 1}, {3, 4, 0.5}};
+  AbsorbedTimeReport rep;
+  const std::vector<double> y = absorbed_time(g, {0}, MarkovSolver::Cholesky, &rep);
+  CHECK(rep.components == 2);
+  CHECK(rep.unreachable == 2);
+  CHECK(y[0] == Approx(4.0));
+  CHECK(y[1] == Approx(5.0));
+  CHECK(y[2] == Approx(7.0));
+  CHECK(std::isinf(y[3]));
+  CHECK(std::isinf(y[4]));
+  // no absorbing node at all: every time infinite
+  const std::vector<double> none = absorbed_time(g, {}, MarkovSolver::Cholesky, &rep);
+  CHECK(rep.unreachable == 5);
+  for (double t : none) CHECK(std::isinf(t));
+}
+
+TEST_CASE("absorbed_time refuses invalid graphs") {
+  AffinityGraph g = path_graph(1, 1);
+  CHECK_THROWS_AS(absorbed_time(g, {3}), OptionError);
+  g.edges.push_back({1, 1, 0.5});
+  CHECK_THROWS_AS(absorbed_time(g, {0}), OptionError);
+  g = path_graph(1, -1);
+  CHECK_THROWS_AS(absorbed_time(g, {0}), OptionError);
+}
+
+TEST_CASE("min_max_normalised maps onto [0,1], a constant onto 0") {
+  CHECK(min_max_normalised({2, 4, 3}) == std::vector<double>{0, 1, 0.5});
+  CHECK(min_max_normalised({5, 5}) == std::vector<double>{0, 0});
+}
+
+TEST_CASE("the background seeds are the patches of the least-varied segment") {
+  // 24 x 24 grid: segments of 8 x 8 cells, patches of 4 x 4 cells (4 per segment; the last row and
+  // column of vertices make extra thin segments and patches). Descriptors vary a lot in every segment but one.
+  const int n = 24;
+  auto z = [](int p) {
+    std::vector<float> d(25, 0.0f);
+    d[0] = static_cast<float>(p % 7) * 0.3f;
+    d[1] = static_cast<float>((p * 5) % 11) * 0.1f;
+    return d;
+  };
+  Mesh m = partitioned_grid(n, 8, 4, z);
+  // make segment 5 (an inner block) uniform: its patches all get one descriptor, amid the others
+  auto hz = props::find(m, props::zernike).value();
+  auto hs = props::find(m, props::segment).value();
+  std::vector<float> uniform(25, 0.0f);
+  uniform[0] = 0.9f, uniform[1] = 0.5f;
+  for (auto v : m.vertices())
+    if (m.property(hs, v) == 5) m.property(hz, v) = uniform;
+  const SaliencyResult r = saliency(m);
+  CHECK(r.background_segment == 5);
+  CHECK(r.unreachable_background == 0);
+  auto hseed = props::find(m, props::seed).value();
+  auto hb = props::find(m, props::saliency_background).value();
+  auto hf = props::find(m, props::saliency_foreground).value();
+  auto hp = props::find(m, props::patch).value();
+  double mean = 0;
+  for (double sb : r.background) mean += sb;
+  mean /= double(r.background.size());
+  float lo_b = 1, hi_b = 0, lo_f = 1, hi_f = 0, seed_max = 0, other_min = 1;
+  for (auto v : m.vertices()) {
+    CHECK(((m.property(hseed, v) & 1) != 0) == (m.property(hs, v) == 5));
+    const float b = m.property(hb, v), f = m.property(hf, v);
+    REQUIRE(std::isfinite(b));
+    REQUIRE(std::isfinite(f));
+    lo_b = std::min(lo_b, b), hi_b = std::max(hi_b, b), lo_f = std::min(lo_f, f), hi_f = std::max(hi_f, f);
+    if (m.property(hs, v) == 5) seed_max = std::max(seed_max, b);
+    else other_min = std::min(other_min, b);
+    const double sb = r.background[m.property(hp, v)];  // patch ids are 0.. here: dense = id
+    CHECK(((m.property(hseed, v) & 2) != 0) == (sb > mean));
+  }
+  CHECK(seed_max < other_min);  // the seeds: the smallest absorbed times
+  CHECK(lo_b == 0.0f);
+  CHECK(hi_b == 1.0f);
+  CHECK(lo_f == 0.0f);
+  CHECK(hi_f == 1.0f);
+  CHECK(r.foreground_seeds > 0);
+  CHECK(!run_record(m, "saliency").empty());
+}
+
+TEST_CASE("an unreachable patch gets S_b = 1 by the documented rule") {
+  // all patches alike except patch 0, whose descriptor is far from every other: its distance to
+  // all of them is the largest distance (d̂ = 1 > 2/3), so it has no graph edge at all.
+  auto z = [](int p) {
+    std::vector<float> d(25, 0.0f);
+    d[0] = p == 0 ? 100.0f : 0.01f * static_cast<float>(p % 5);
+    d[1] = 0.01f * static_cast<float>(p % 3);
+    return d;
+  };
+  Mesh m = partitioned_grid(16, 8, 4, z);
+  const SaliencyResult r = saliency(m);
+  CHECK(r.unreachable_background == 1);
+  CHECK(r.background[0] == 1.0);
+  for (double s : r.background) CHECK(std::isfinite(s));
+  for (double s : r.foreground) CHECK(std::isfinite(s));
+}
+
+TEST_CASE("saliency names the stage to run first") {
+  Mesh m = test::plane_grid(4);
+  try {
+    saliency(m);
+    FAIL("no exception");
+  } catch (const MissingPropertyError& e) {
+    CHECK(std::string(e.what()).find("meshsal-describe") != std::string::npos);
+  }
+  props::get_or_add(m, props::zernike);
+  try {
+    saliency(m);
+    FAIL("no exception");
+  } catch (const MissingPropertyError& e) {
+    CHECK(std::string(e.what()).find("meshsal-segment") != std::string::npos);
+  }
+}
+
+TEST_CASE("saliency refuses a patch that spans two segments and invalid options") {
+  Mesh m = partitioned_grid(8, 4, 4, [](int p) { return std::vector<float>(25, float(p)); });
+  SaliencyOptions bad;
+  bad.sigma2 = 0;
+  CHECK_THROWS_AS(saliency(m, bad), OptionError);
+  auto hs = props::find(m, props::segment).value();
+  m.property(hs, Mesh::VertexHandle(0)) = 3;
+  CHECK_THROWS_AS(saliency(m), InputError);
+}

@@ -1,0 +1,447 @@
+#include "helpers.h"
+
+#include <meshsal/describe.h>
+#include <meshsal/error.h>
+#include <meshsal/geometry.h>
+#include <meshsal/io.h>
+#include <meshsal/properties.h>
+#include <meshsal/segment.h>
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <map>
+#include <queue>
+#include <set>
+#include <sstream>
+#include <tuple>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+using namespace meshsal;
+
+namespace {
+
+std::vector<int> ids(const Mesh& mesh, const props::Property<int, props::Entity::Vertex>& p) {
+  const auto h = props::require(mesh, p, "test");
+  std::vector<int> out(mesh.n_vertices());
+  for (auto v : mesh.vertices()) out[v.idx()] = mesh.property(h, v);
+  return out;
+}
+
+bool on_face(const Mesh& mesh, Mesh::VertexHandle v) { return !mesh.is_isolated(v); }
+
+// Number of connected pieces of each id over the mesh edges (vertices on no face ignored).
+std::map<int, int> pieces_per_id(const Mesh& mesh, const std::vector<int>& id) {
+  std::vector<int> seen(mesh.n_vertices(), 0);
+  std::map<int, int> pieces;
+  for (auto s : mesh.vertices()) {
+    if (seen[s.idx()] || !on_face(mesh, s)) continue;
+    ++pieces[id[s.idx()]];
+    std::vector<Mesh::VertexHandle> stack{s};
+    seen[s.idx()] = 1;
+    while (!stack.empty()) {
+      const auto v = stack.back();
+      stack.pop_back();
+      for (auto u : mesh.vv_range(v))
+        if (!seen[u.idx()] && id[u.idx()] == id[s.idx()]) seen[u.idx()] = 1, stack.push_back(u);
+    }
+  }
+  return pieces;
+}
+
+// The stage's invariants: ids contiguous from 0, every patch inside one segment, every segment
+// and every patch connected. Returns {segments, patches}.
+std::pair<int, int> check_partition(const Mesh& mesh) {
+  const std::vector<int> seg = ids(mesh, props::segment), patch = ids(mesh, props::patch);
+  const int n_seg = *std::max_element(seg.begin(), seg.end()) + 1;
+  const int n_patch = *std::max_element(patch.begin(), patch.end()) + 1;
+  std::vector<int> seg_used(n_seg, 0), patch_used(n_patch, 0), segment_of_patch(n_patch, -1);
+  bool nested = true;
+  for (std::size_t v = 0; v < seg.size(); ++v) {
+    REQUIRE(seg[v] >= 0);
+    REQUIRE(patch[v] >= 0);
+    seg_used[seg[v]] = patch_used[patch[v]] = 1;
+    if (segment_of_patch[patch[v]] < 0) segment_of_patch[patch[v]] = seg[v];
+    nested = nested && segment_of_patch[patch[v]] == seg[v];
+  }
+  CHECK(nested);
+  CHECK(std::count(seg_used.begin(), seg_used.end(), 0) == 0);
+  CHECK(std::count(patch_used.begin(), patch_used.end(), 0) == 0);
+  int disconnected = 0;
+  for (const auto& [id, n] : pieces_per_id(mesh, seg)) disconnected += n > 1;
+  for (const auto& [id, n] : pieces_per_id(mesh, patch)) disconnected += n > 1;
+  CHECK(disconnected == 0);
+  return {n_seg, n_patch};
+}
+
+// An independent evaluation of the k-way Ncut with the stage's documented affinity.
+double test_ncut(const Mesh& mesh, const std::vector<int>& label, double eta = 0.5) {
+  const std::vector<Vec3> n = vertex_normals(mesh);
+  double mean = 0;
+  for (auto e : mesh.edges()) mean += (n[e.v0().idx()] - n[e.v1().idx()]).sqrnorm();
+  mean /= mesh.n_edges();
+  std::map<int, double> cut, vol;
+  for (auto e : mesh.edges()) {
+    const int a = e.v0().idx(), b = e.v1().idx();
+    const double w = std::exp(-eta * (n[a] - n[b]).sqrnorm() / mean);
+    vol[label[a]] += w, vol[label[b]] += w;
+    if (label[a] != label[b]) cut[label[a]] += w, cut[label[b]] += w;
+  }
+  double sum = 0;
+  for (const auto& [l, v] : vol) sum += cut[l] / v;
+  return sum;
+}
+
+// The baseline: geodesic Voronoi cells of `parts` farthest-point seeds (edge-length Dijkstra).
+std::vector<int> voronoi_baseline(const Mesh& mesh, int parts) {
+  const int n = static_cast<int>(mesh.n_vertices());
+  std::vector<double> dist(n, std::numeric_limits<double>::infinity());
+  std::vector<int> label(n, 0);
+  using E = std::pair<double, int>;
+  int seed = 0;
+  for (int i = 0; i < parts; ++i) {
+    std::priority_queue<E, std::vector<E>, std::greater<E>> q;
+    dist[seed] = 0, label[seed] = i;
+    q.emplace(0.0, seed);
+    while (!q.empty()) {
+      auto [d, v] = q.top();
+      q.pop();
+      if (d > dist[v]) continue;
+      for (auto u : mesh.vv_range(Mesh::VertexHandle(v))) {
+        const double du = d + (mesh.point(u) - mesh.point(Mesh::VertexHandle(v))).norm();
+        if (du < dist[u.idx()]) dist[u.idx()] = du, label[u.idx()] = i, q.emplace(du, u.idx());
+      }
+    }
+    seed = static_cast<int>(std::max_element(dist.begin(), dist.end()) - dist.begin());
+  }
+  return label;
+}
+
+Mesh described(const std::string& path) {
+  Mesh mesh;
+  read_mesh(path, mesh);
+  describe(mesh);
+  return mesh;
+}
+
+// The surface of [-1,1]³, each side an n × n grid of squares: six flat parts meeting at creases.
+Mesh cube(int n) {
+  Mesh m;
+  std::map<std::tuple<int, int, int>, Mesh::VertexHandle> index;
+  auto vertex = [&](int x, int y, int z) {
+    auto it = index.find({x, y, z});
+    if (it != index.end()) return it->second;
+    auto v = m.add_vertex(Vec3(2.0 * x / n - 1, 2.0 * y / n - 1, 2.0 * z / n - 1));
+    return index[{x, y, z}] = v;
+  };
+  for (int a = 0; a < 3; ++a)
+    for (int side = 0; side <= n; side += n)
+      for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n; ++j) {
+          Mesh::VertexHandle q[4];
+          const int du[4] = {0, 1, 1, 0}, dv[4] = {0, 0, 1, 1};
+          for (int c = 0; c < 4; ++c) {
+            int p[3];
+            p[a] = side, p[(a + 1) % 3] = i + du[c], p[(a + 2) % 3] = j + dv[c];
+            q[c] = vertex(p[0], p[1], p[2]);
+          }
+          if (side == 0) std::swap(q[1], q[3]);  // outward normals
+          m.add_face(q[0], q[1], q[2]);
+          m.add_face(q[0], q[2], q[3]);
+        }
+  return m;
+}
+
+std::string om_bytes(const Mesh& mesh) {
+  std::ostringstream out;
+  write_mesh(mesh, out);
+  return out.str();
+}
+
+}  // namespace
+
+TEST_CASE("segments and patches nest, are connected and near the requested counts on real meshes") {
+  for (const char* name : {"psb_361_vase.off", "psb_181_hand.off"}) {
+    const std::string path = test::shared_mesh(name);
+    MESHSAL_REQUIRE_DATA(path);
+    INFO(name);
+    Mesh mesh = described(path);
+    const SegmentResult r = segment(mesh);
+    const auto [n_seg, n_patch] = check_partition(mesh);
+    CHECK(n_seg == r.segments);
+    CHECK(n_patch == r.patches);
+    // "roughly 80": empty clusters vanish, non-tiny disconnected pieces become segments
+    CHECK(r.segments >= 60);
+    CHECK(r.segments <= 100);
+    // the budget is met exactly unless the minimum of 3 per segment raises it
+    CHECK(r.patches >= 3000);
+    CHECK(r.patches <= 3000 + 3 * r.segments);
+    // every segment has at least 3 patches
+    const std::vector<int> seg = ids(mesh, props::segment), patch = ids(mesh, props::patch);
+    std::vector<std::set<int>> patches_of(n_seg);
+    for (std::size_t v = 0; v < seg.size(); ++v) patches_of[seg[v]].insert(patch[v]);
+    for (const auto& s : patches_of) CHECK(s.size() >= 3);
+    CHECK(r.ncut == Approx(test_ncut(mesh, seg)).epsilon(1e-9));
+    CHECK(run_record(mesh, "segment").find("\"ncut\"") != std::string::npos);
+  }
+}
+
+TEST_CASE("the segments are a better normalized cut than geodesic Voronoi cells") {
+  struct Case {
+    const char* name;
+    int segments;
+  };
+  for (const Case c : {Case{"psb_361_vase.off", 80}, Case{"psb_181_hand.off", 80},
+                       Case{"psb_181_hand.off", 10}, Case{"psb_281_armadillo.off", 40}}) {
+    const std::string path = test::shared_mesh(c.name);
+    MESHSAL_REQUIRE_DATA(path);
+    INFO(c.name << ", " << c.segments << " segments");
+    Mesh mesh = described(path);
+    SegmentOptions o;
+    o.segments = c.segments;
+    o.patches = 500;
+    const SegmentResult r = segment(mesh, o);
+    const double voronoi = test_ncut(mesh, voronoi_baseline(mesh, r.segments));
+    INFO("Ncut " << r.ncut << ", Voronoi " << voronoi);
+    CHECK(r.ncut < 0.9 * voronoi);
+    // the library's evaluation is the documented formula
+    CHECK(ncut_value(mesh, voronoi_baseline(mesh, r.segments)) == Approx(voronoi).epsilon(1e-9));
+  }
+}
+
+TEST_CASE("both eigensolve methods give valid segments and beat the baseline") {
+  const std::string path = test::shared_mesh("psb_181_hand.off");
+  MESHSAL_REQUIRE_DATA(path);
+  Mesh base = described(path);
+  const double voronoi = test_ncut(base, voronoi_baseline(base, 40));
+  for (SegmentMethod m : {SegmentMethod::Direct, SegmentMethod::Multilevel}) {
+    Mesh mesh = base;
+    SegmentOptions o;
+    o.method = m;
+    o.segments = 40;
+    o.patches = 400;
+    o.supervertices = 1500;
+    const SegmentResult r = segment(mesh, o);
+    INFO("method " << static_cast<int>(m) << ": Ncut " << r.ncut << ", Voronoi(40) " << voronoi);
+    check_partition(mesh);
+    CHECK((r.coarse_nodes > 0) == (m == SegmentMethod::Multilevel));
+    CHECK(r.segments >= 30);
+    CHECK(r.segments <= 50);
+    CHECK(r.ncut < 0.9 * voronoi * r.segments / 40.0 + 1e-9);
+  }
+}
+
+TEST_CASE("the segments follow a shape's parts") {
+  SECTION("a cube cut into 6 segments: one per side") {
+    // Check: on each side, ≥ 95 % of the vertices off the creases share one segment, and the six
+    // sides' majority segments are distinct.
+    const int n = 14;
+    Mesh mesh = cube(n);
+    describe(mesh);
+    SegmentOptions o;
+    o.segments = 6;
+    o.patches = 60;
+    const SegmentResult r = segment(mesh, o);
+    check_partition(mesh);
+    CHECK(r.segments == 6);
+    const std::vector<int> seg = ids(mesh, props::segment);
+    std::set<int> majorities;
+    for (int a = 0; a < 3; ++a)
+      for (double side : {-1.0, 1.0}) {
+        std::map<int, int> votes;
+        int total = 0;
+        for (auto v : mesh.vertices()) {
+          const Vec3 p = mesh.point(v);
+          bool interior = std::abs(p[a] - side) < 1e-9;
+          for (int b = 0; b < 3; ++b) interior = interior && (b == a || std::abs(p[b]) < 1 - 1e-9);
+          if (interior) ++votes[seg[v.idx()]], ++total;
+        }
+        const auto best = std::max_element(votes.begin(), votes.end(),
+                                           [](auto& x, auto& y) { return x.second < y.second; });
+        CHECK(best->second >= 0.95 * total);
+        majorities.insert(best->first);
+      }
+    CHECK(majorities.size() == 6);
+  }
+  SECTION("the dumbbell: its two spheres and its bar never share a segment") {
+    // The helper's dumbbell leaves its parts unstitched: three components, each cut on its own.
+    Mesh mesh = test::dumbbell(3);
+    describe(mesh);
+    SegmentOptions o;
+    o.segments = 12;
+    o.patches = 120;
+    const SegmentResult r = segment(mesh, o);
+    check_partition(mesh);
+    CHECK(r.components == 3);
+    const std::vector<int> seg = ids(mesh, props::segment);
+    std::map<int, std::set<int>> parts_of_segment;  // part: 0 left sphere, 1 bar, 2 right sphere
+    for (auto v : mesh.vertices()) {
+      const double x = mesh.point(v)[0], y = mesh.point(v)[1], z = mesh.point(v)[2];
+      const bool bar = std::abs(x) < 2 - std::sqrt(1 - 0.09) + 1e-9 && std::hypot(y, z) < 0.3 + 1e-9;
+      parts_of_segment[seg[v.idx()]].insert(bar ? 1 : (x < 0 ? 0 : 2));
+    }
+    for (const auto& [s, parts] : parts_of_segment) CHECK(parts.size() == 1);
+    // the spheres are 2.8 times the bar's area together; each sphere gets several segments
+    CHECK(parts_of_segment.size() >= 6);
+  }
+}
+
+TEST_CASE("the ids do not depend on the run or the thread count") {
+  std::string path = test::shared_mesh("psb_181_hand.off");
+  Mesh base;
+  if (path.empty()) base = test::dumbbell(4);
+  else read_mesh(path, base);
+  describe(base);
+  SegmentOptions o;
+  o.segments = 30;
+  o.patches = 600;
+  o.multilevel_above = 2000;  // the multilevel path as well as the patches' parallel loop
+  o.supervertices = 1000;
+  Mesh a = base, b = base, c = base;
+#ifdef _OPENMP
+  const int threads = omp_get_max_threads();
+  omp_set_num_threads(1);
+#endif
+  segment(a, o);
+#ifdef _OPENMP
+  omp_set_num_threads(2);
+#endif
+  segment(b, o);
+  segment(c, o);
+#ifdef _OPENMP
+  omp_set_num_threads(threads);
+#endif
+  CHECK(ids(a, props::segment) == ids(b, props::segment));
+  CHECK(ids(a, props::patch) == ids(b, props::patch));
+  CHECK(om_bytes(b) == om_bytes(c));
+  CHECK(om_bytes(a) == om_bytes(b));
+}
+
+TEST_CASE("several components, isolated vertices and stray triangles all get valid ids") {
+  Mesh mesh = test::icosphere(3);
+  Mesh other = test::transformed(test::icosphere(2), 7, 0.5, Vec3(3, 0, 0));
+  std::vector<Mesh::VertexHandle> map;
+  for (auto v : other.vertices()) map.push_back(mesh.add_vertex(other.point(v)));
+  for (auto f : other.faces()) {
+    std::vector<Mesh::VertexHandle> fv;
+    for (auto v : other.fv_range(f)) fv.push_back(map[v.idx()]);
+    mesh.add_face(fv);
+  }
+  // a stray triangle far away, and two vertices on no face
+  auto t0 = mesh.add_vertex(Vec3(0, 5, 0)), t1 = mesh.add_vertex(Vec3(0.1, 5, 0)),
+       t2 = mesh.add_vertex(Vec3(0, 5.1, 0));
+  mesh.add_face(t0, t1, t2);
+  const auto lone = mesh.add_vertex(Vec3(0, 0, 1.2));  // nearest surface point: the big sphere's top
+  mesh.add_vertex(Vec3(3, 0, 0.55));
+  describe(mesh);
+  const SegmentResult r = segment(mesh, SegmentOptions{});
+  CHECK(r.components == 3);
+  check_partition(mesh);
+  const std::vector<int> seg = ids(mesh, props::segment), patch = ids(mesh, props::patch);
+  // the stray triangle is a segment of its own with one patch per vertex (fewer than the minimum)
+  CHECK(seg[t0.idx()] == seg[t1.idx()]);
+  CHECK(seg[t0.idx()] == seg[t2.idx()]);
+  CHECK(std::count(seg.begin(), seg.end(), seg[t0.idx()]) == 3);
+  CHECK(std::set<int>{patch[t0.idx()], patch[t1.idx()], patch[t2.idx()]}.size() == 3);
+  // the components never share a segment
+  std::set<int> big, small;
+  for (int v = 0; v < 642; ++v) big.insert(seg[v]);
+  for (int v = 642; v < 642 + 162; ++v) small.insert(seg[v]);
+  for (int s : small) CHECK(big.count(s) == 0);
+  // the isolated vertex takes the ids of the vertex nearest to it: (0, 0, 1) is a vertex of the
+  // icosphere
+  int top = -1;
+  for (auto v : mesh.vertices())
+    if ((mesh.point(v) - Vec3(0, 0, 1)).norm() < 1e-9) top = v.idx();
+  REQUIRE(top >= 0);
+  CHECK(seg[lone.idx()] == seg[top]);
+  CHECK(patch[lone.idx()] == patch[top]);
+}
+
+TEST_CASE("meshes smaller than the requested counts are clamped") {
+  SECTION("a 42-vertex sphere with the default 80 segments and 3000 patches") {
+    Mesh mesh = test::icosphere(1);
+    describe(mesh);
+    segment(mesh);
+    const auto [n_seg, n_patch] = check_partition(mesh);
+    CHECK(n_seg <= 42);
+    CHECK(n_patch <= 42);
+    CHECK(n_patch >= n_seg);
+  }
+  SECTION("a single triangle") {
+    Mesh mesh;
+    mesh.add_face(mesh.add_vertex(Vec3(0, 0, 0)), mesh.add_vertex(Vec3(1, 0, 0)),
+                  mesh.add_vertex(Vec3(0, 1, 0)));
+    describe(mesh);
+    const SegmentResult r = segment(mesh);
+    check_partition(mesh);
+    CHECK(r.segments >= 1);
+    CHECK(r.segments <= 3);
+    CHECK(r.patches == 3);
+  }
+  SECTION("a flat grid, where every affinity is 1") {
+    Mesh mesh = test::plane_grid(20);
+    describe(mesh);
+    SegmentOptions o;
+    o.segments = 4;
+    o.patches = 40;
+    const SegmentResult r = segment(mesh, o);
+    check_partition(mesh);
+    CHECK(r.segments >= 3);
+    CHECK(r.segments <= 6);
+  }
+}
+
+TEST_CASE("bad input and options are refused clearly") {
+  Mesh mesh = test::icosphere(2);
+  try {
+    segment(mesh);
+    FAIL("no exception");
+  } catch (const MissingPropertyError& e) {
+    CHECK(e.property() == "meshsal.zernike");
+    CHECK(std::string(e.what()).find("meshsal-describe") != std::string::npos);
+  }
+  describe(mesh);
+  SegmentOptions o;
+  o.segments = 0;
+  CHECK_THROWS_AS(segment(mesh, o), OptionError);
+  o = SegmentOptions{};
+  o.min_fragment = 2;
+  CHECK_THROWS_AS(segment(mesh, o), OptionError);
+  o = SegmentOptions{};
+  o.diagonal_offset = 0;
+  CHECK_THROWS_AS(segment(mesh, o), OptionError);
+  CHECK_THROWS_AS(ncut_value(mesh, std::vector<int>(3, 0)), InputError);
+}
+
+TEST_CASE("meshsal-segment writes the properties and a coloured PLY") {
+  const std::string exe = test::app("meshsal-segment"), describe_exe = test::app("meshsal-describe");
+  if (!std::ifstream(exe) || !std::ifstream(describe_exe)) {
+    WARN("SKIPPED: meshsal-segment or meshsal-describe is not built");
+    return;
+  }
+  const std::string dir = test::temp_dir();
+  const std::string in = dir + "/seg_in.om", out = dir + "/seg_out.om", ply = dir + "/seg.ply";
+  Mesh mesh = test::icosphere(3);
+  write_mesh(mesh, in);
+  std::string msg;
+  CHECK(test::run_command(exe + " " + in + " " + out + " 2>&1", &msg) == 65);
+  CHECK(msg.find("meshsal-describe") != std::string::npos);
+  REQUIRE(test::run_command(describe_exe + " " + in + " " + in) == 0);
+  REQUIRE(test::run_command(exe + " --segments 8 --patches 50 --ply " + ply + " --color-by patch " +
+                            in + " " + out) == 0);
+  Mesh result;
+  read_mesh(out, result);
+  const auto [n_seg, n_patch] = check_partition(result);
+  CHECK(n_seg >= 6);
+  CHECK(n_patch >= 50);
+  CHECK(props::find(result, props::zernike).has_value());
+  std::ifstream f(ply, std::ios::binary);
+  std::string header(200, '\0');
+  f.read(&header[0], 200);
+  CHECK(header.find("property uchar red") != std::string::npos);
+}
