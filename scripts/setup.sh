@@ -39,7 +39,8 @@ fi
 
 config=(-DCMAKE_BUILD_TYPE=Release -DMESHSAL_WERROR="${MESHSAL_WERROR:-OFF}")
 if [ "$sanitize" = 1 ]; then
-  config=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DMESHSAL_SANITIZE=address,undefined
+  # -O1 -g1: quick to build, fast enough to run the whole suite, line numbers in reports
+  config=(-DCMAKE_BUILD_TYPE=Debug "-DCMAKE_CXX_FLAGS_DEBUG=-O1 -g1" -DMESHSAL_SANITIZE=address,undefined
           -DMESHSAL_BUILD_BENCHMARKS=OFF -DMESHSAL_WERROR="${MESHSAL_WERROR:-OFF}")
 fi
 cmake -S . -B "$build_dir" "${config[@]}" >&2

@@ -162,7 +162,8 @@ void build_triangle_mesh(const RecordingImporter& rec, Mesh& mesh, ReadReport& r
       ++rep.nonmanifold_faces;
       for (auto& vh : tri) {
         const int s = source[vh.idx()];
-        vh = mesh.add_vertex(mesh.point(vh));
+        const Vec3 p = mesh.point(vh);  // a copy: adding a vertex may move the point array
+        vh = mesh.add_vertex(p);
         source.push_back(s);
         ++rep.duplicated_vertices;
       }
