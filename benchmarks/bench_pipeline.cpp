@@ -4,6 +4,8 @@
 // resident memory of the process (getrusage). Prints a Markdown table, then the saliency stage's
 // parts on the vase (3000 patches): the descriptor graph and both Markov passes together
 // (background and foreground absorbed times, seed selection included), medians of 9 runs.
+#include "bench_common.h"
+
 #include <meshsal/describe.h>
 #include <meshsal/io.h>
 #include <meshsal/log.h>
@@ -24,21 +26,12 @@
 #include <vector>
 
 using namespace meshsal;
+using bench::median;
+using bench::peak_mib;
 
 namespace {
 
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
-
-double peak_mib() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return double(u.ru_maxrss) / 1024.0;
-}
-
-void bench(const std::string& name, const Mesh& input, int runs, const SaliencyOptions& so) {
+void bench_mesh(const std::string& name, const Mesh& input, int runs, const SaliencyOptions& so) {
   std::vector<double> t[5];
   for (int r = 0; r < runs; ++r) {
     Mesh m = input;
@@ -132,7 +125,7 @@ int main(int argc, char** argv) {
     if (markov_only) break;
     Mesh m;
     read_mesh(data + "/" + name, m);
-    bench(name, m, 3, so);
+    bench_mesh(name, m, 3, so);
   }
   {
     std::printf("\nMarkov passes (medians of 9)\n\n| mesh | patches | background seeds | foreground seeds | graph s | "
@@ -149,6 +142,6 @@ int main(int argc, char** argv) {
     sqrt3(2);
     sqrt3.detach();
     m.garbage_collection();
-    bench("igea, Sqrt3 x2", m, 1, so);
+    bench_mesh("igea, Sqrt3 x2", m, 1, so);
   }
 }

@@ -32,7 +32,7 @@ double median_seconds(const meshsal::Mesh& mesh, const meshsal::RenderOptions& o
   return t[t.size() / 2];
 }
 
-void bench(const std::string& name, meshsal::Mesh& mesh, int runs) {
+void bench_mesh(const std::string& name, meshsal::Mesh& mesh, int runs) {
   // A float property to colour by (the height), so that the colour-map path is timed.
   auto h = meshsal::props::get_or_add(mesh, meshsal::props::saliency);
   for (auto v : mesh.vertices()) mesh.property(h, v) = static_cast<float>(mesh.point(v)[1]);
@@ -60,10 +60,10 @@ int main(int argc, char** argv) {
   try {
     meshsal::Mesh vase, igea;
     meshsal::read_mesh(data + "/meshes/psb_361_vase.off", vase);
-    bench("psb_361_vase", vase, runs);
+    bench_mesh("psb_361_vase", vase, runs);
     meshsal::read_mesh(data + "/meshes/igea.off", igea);
     meshsal::Mesh big = igea;
-    bench("igea", igea, runs);
+    bench_mesh("igea", igea, runs);
     big.request_vertex_status();
     big.request_edge_status();
     big.request_face_status();
@@ -72,7 +72,7 @@ int main(int argc, char** argv) {
     sqrt3(2);
     sqrt3.detach();
     big.garbage_collection();
-    bench("igea sqrt3 x2", big, runs);
+    bench_mesh("igea sqrt3 x2", big, runs);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "bench_render: %s\n", e.what());
     return 1;

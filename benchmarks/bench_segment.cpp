@@ -5,6 +5,8 @@
 // parts, the process CPU time of the whole stage (both threads) and the peak memory. Each mesh
 // runs in its own child process, so that its peak resident size (getrusage ru_maxrss, which
 // includes reading, describing and subdividing) is its own.
+#include "bench_common.h"
+
 #include <meshsal/describe.h>
 #include <meshsal/io.h>
 #include <meshsal/log.h>
@@ -24,46 +26,13 @@
 #include <vector>
 
 using namespace meshsal;
+using bench::subdivided;
+using bench::cpu_seconds;
+using bench::median;
 
 namespace {
 
-// OpenMesh's subdivider wants its own default mesh type: copy the points in and out.
-Mesh subdivided(const Mesh& in, int steps) {
-  OpenMesh::TriMesh_ArrayKernelT<> tmp;
-  for (auto v : in.vertices()) tmp.add_vertex(OpenMesh::vector_cast<OpenMesh::Vec3f>(in.point(v)));
-  for (auto f : in.faces()) {
-    std::vector<OpenMesh::VertexHandle> fv;
-    for (auto v : in.fv_range(f)) fv.emplace_back(v.idx());
-    tmp.add_face(fv);
-  }
-  OpenMesh::Subdivider::Uniform::Sqrt3T<OpenMesh::TriMesh_ArrayKernelT<>> sqrt3;
-  sqrt3.attach(tmp);
-  sqrt3(static_cast<std::size_t>(steps));
-  sqrt3.detach();
-  Mesh out;
-  for (auto v : tmp.vertices()) out.add_vertex(OpenMesh::vector_cast<Vec3>(tmp.point(v)));
-  for (auto f : tmp.faces()) {
-    std::vector<Mesh::VertexHandle> fv;
-    for (auto v : tmp.fv_range(f)) fv.emplace_back(v.idx());
-    out.add_face(fv);
-  }
-  return out;
-}
-
-// User + system time of the process: on a machine shared with other work, wall time is inflated by
-// waiting for a core and CPU time is not.
-double cpu_seconds() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return u.ru_utime.tv_sec + u.ru_stime.tv_sec + 1e-6 * (u.ru_utime.tv_usec + u.ru_stime.tv_usec);
-}
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
-
-void bench(const std::string& dir, const std::string& name, int subdivisions, int runs,
+void bench_mesh(const std::string& dir, const std::string& name, int subdivisions, int runs,
            const SegmentOptions& opt) {
   Mesh mesh;
   read_mesh(dir + "/" + name, mesh);
@@ -123,7 +92,7 @@ int main(int argc, char** argv) {
     const pid_t pid = fork();
     if (pid == 0) {
       try {
-        bench(dir, c.name, c.subdivisions, c.runs, opt);
+        bench_mesh(dir, c.name, c.subdivisions, c.runs, opt);
       } catch (const std::exception& e) {
         std::fprintf(stderr, "bench_segment: %s: %s\n", c.name.c_str(), e.what());
         _exit(1);

@@ -4,6 +4,8 @@
 // ru_maxrss: reading plus the runs, so run one mesh per process, as benchmarks/report.sh does).
 // bench_pipeline runs a fixed list of meshes in one process (its peak is cumulative); this is the
 // per-file form the report's Table 1 and scaling series need.
+#include "bench_common.h"
+
 #include <meshsal/baselines.h>
 #include <meshsal/describe.h>
 #include <meshsal/io.h>
@@ -22,21 +24,8 @@
 #include <vector>
 
 using namespace meshsal;
-
-namespace {
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
-
-double peak_mib() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return double(u.ru_maxrss) / 1024.0;
-}
-
-}  // namespace
+using bench::median;
+using bench::peak_mib;
 
 int main(int argc, char** argv) {
   std::string path, label;
