@@ -5,6 +5,7 @@
 // parts on the vase (3000 patches): the descriptor graph and both Markov passes together
 // (background and foreground absorbed times, seed selection included), medians of 9 runs.
 #include "bench_common.h"
+#include "stage_times.h"
 
 #include <meshsal/describe.h>
 #include <meshsal/io.h>
@@ -34,20 +35,8 @@ namespace {
 void bench_mesh(const std::string& name, const Mesh& input, int runs, const SaliencyOptions& so) {
   std::vector<double> t[5];
   for (int r = 0; r < runs; ++r) {
-    Mesh m = input;
-    Timer total, step;
-    describe(m);
-    t[0].push_back(step.seconds());
-    Timer s2;
-    segment(m);
-    t[1].push_back(s2.seconds());
-    Timer s3;
-    saliency(m, so);
-    t[2].push_back(s3.seconds());
-    Timer s4;
-    smooth(m);
-    t[3].push_back(s4.seconds());
-    t[4].push_back(total.seconds());
+    const auto times = bench::stage_times(input, so);
+    for (int k = 0; k < 5; ++k) t[k].push_back(times[k]);
   }
   std::printf("| %s | %zu | %.3f | %.3f | %.3f | %.3f | %.3f | %.0f |\n", name.c_str(), input.n_vertices(),
               median(t[0]), median(t[1]), median(t[2]), median(t[3]), median(t[4]), peak_mib());

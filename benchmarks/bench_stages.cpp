@@ -5,6 +5,7 @@
 // bench_pipeline runs a fixed list of meshes in one process (its peak is cumulative); this is the
 // per-file form the report's Table 1 and scaling series need.
 #include "bench_common.h"
+#include "stage_times.h"
 
 #include <meshsal/baselines.h>
 #include <meshsal/describe.h>
@@ -49,21 +50,8 @@ int main(int argc, char** argv) {
     read_mesh(path, input);
     std::vector<double> t[6];
     for (int r = 0; r < runs; ++r) {
-      Mesh m = input;
-      Timer total;
-      Timer s1;
-      describe(m);
-      t[0].push_back(s1.seconds());
-      Timer s2;
-      segment(m);
-      t[1].push_back(s2.seconds());
-      Timer s3;
-      saliency(m, so);
-      t[2].push_back(s3.seconds());
-      Timer s4;
-      smooth(m);
-      t[3].push_back(s4.seconds());
-      t[4].push_back(total.seconds());
+      const auto times = bench::stage_times(input, so);
+      for (int k = 0; k < 5; ++k) t[k].push_back(times[k]);
       Mesh l = input;
       Timer s5;
       lee2005(l);
