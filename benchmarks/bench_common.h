@@ -4,13 +4,16 @@
 
 #include <meshsal/mesh.h>
 
-#include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
 #include <OpenMesh/Tools/Subdivider/Uniform/Sqrt3T.hh>
 
 #include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
+#include <exception>
 #include <vector>
 
 namespace meshsal::bench {
@@ -41,26 +44,37 @@ inline double peak_mib() {
 
 /// `steps` rounds of OpenMesh's √3 subdivision (vertices ~ x3 a round): igea (134 K) twice gives
 /// 1.21 M vertices, a real shape at a million-vertex size.
-inline Mesh subdivided(const Mesh& in, int steps) {
-  OpenMesh::TriMesh_ArrayKernelT<> tmp;
-  for (auto v : in.vertices()) tmp.add_vertex(OpenMesh::vector_cast<OpenMesh::Vec3f>(in.point(v)));
-  for (auto f : in.faces()) {
-    std::vector<OpenMesh::VertexHandle> fv;
-    for (auto v : in.fv_range(f)) fv.emplace_back(v.idx());
-    tmp.add_face(fv);
-  }
-  OpenMesh::Subdivider::Uniform::Sqrt3T<OpenMesh::TriMesh_ArrayKernelT<>> sqrt3;
-  sqrt3.attach(tmp);
+inline Mesh subdivided(Mesh mesh, int steps) {
+  mesh.request_vertex_status();
+  mesh.request_edge_status();
+  mesh.request_face_status();
+  OpenMesh::Subdivider::Uniform::Sqrt3T<Mesh, double> sqrt3;
+  sqrt3.attach(mesh);
   sqrt3(static_cast<std::size_t>(steps));
   sqrt3.detach();
-  Mesh out;
-  for (auto v : tmp.vertices()) out.add_vertex(OpenMesh::vector_cast<Vec3>(tmp.point(v)));
-  for (auto f : tmp.faces()) {
-    std::vector<Mesh::VertexHandle> fv;
-    for (auto v : tmp.fv_range(f)) fv.emplace_back(v.idx());
-    out.add_face(fv);
+  mesh.garbage_collection();
+  return mesh;
+}
+
+/// Runs `work` in a child process and waits for it, so that the child's peak resident size
+/// (getrusage) is its own; an exception in the child is printed as "<label>: <what>" on stderr.
+template <class F>
+void in_child(const char* label, F&& work) {
+  std::fflush(stdout);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    int code = 0;
+    try {
+      work();
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "%s: %s\n", label, e.what());
+      code = 1;
+    }
+    std::fflush(stdout);
+    _exit(code);
   }
-  return out;
+  int status = 0;
+  waitpid(pid, &status, 0);
 }
 
 }  // namespace meshsal::bench

@@ -7,9 +7,6 @@
 #include <meshsal/describe.h>
 #include <meshsal/io.h>
 
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -18,27 +15,20 @@ using namespace meshsal;
 
 namespace {
 void run(const std::string& label, const std::string& path, int subdivisions, int runs) {
-  std::fflush(stdout);
-  const pid_t pid = fork();
-  if (pid != 0) {
-    int status = 0;
-    waitpid(pid, &status, 0);
-    return;
-  }
-  Mesh mesh;
-  read_mesh(path, mesh);
-  if (subdivisions) mesh = bench::subdivided(mesh, subdivisions);
-  std::vector<double> wall, cpu;
-  for (int i = 0; i < runs; ++i) {
-    const double w0 = bench::now(), c0 = bench::cpu_seconds();
-    zernike_descriptors(mesh, DescribeOptions());
-    wall.push_back(bench::now() - w0);
-    cpu.push_back(bench::cpu_seconds() - c0);
-  }
-  std::printf("| %-22s | %9zu | %8.3f | %8.3f | %7.0f |\n", label.c_str(), mesh.n_vertices(),
-              bench::median(wall), bench::median(cpu), bench::peak_mib());
-  std::fflush(stdout);
-  _exit(0);
+  bench::in_child("bench_describe", [&] {
+    Mesh mesh;
+    read_mesh(path, mesh);
+    if (subdivisions) mesh = bench::subdivided(mesh, subdivisions);
+    std::vector<double> wall, cpu;
+    for (int i = 0; i < runs; ++i) {
+      const double w0 = bench::now(), c0 = bench::cpu_seconds();
+      zernike_descriptors(mesh, DescribeOptions());
+      wall.push_back(bench::now() - w0);
+      cpu.push_back(bench::cpu_seconds() - c0);
+    }
+    std::printf("| %-22s | %9zu | %8.3f | %8.3f | %7.0f |\n", label.c_str(), mesh.n_vertices(),
+                bench::median(wall), bench::median(cpu), bench::peak_mib());
+  });
 }
 }  // namespace
 

@@ -16,8 +16,6 @@
 #include <meshsal/segment.h>
 #include <meshsal/smooth.h>
 
-#include <OpenMesh/Tools/Subdivider/Uniform/Sqrt3T.hh>
-
 #include <sys/resource.h>
 
 #include <algorithm>
@@ -126,11 +124,6 @@ int main(int argc, char** argv) {
   if (big) {
     Mesh m;
     read_mesh(data + "/igea.off", m);
-    OpenMesh::Subdivider::Uniform::Sqrt3T<Mesh, double> sqrt3;
-    sqrt3.attach(m);
-    sqrt3(2);
-    sqrt3.detach();
-    m.garbage_collection();
-    bench_mesh("igea, Sqrt3 x2", m, 1, so);
+    bench_mesh("igea, Sqrt3 x2", bench::subdivided(m, 2), 1, so);
   }
 }

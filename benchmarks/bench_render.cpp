@@ -6,7 +6,7 @@
 #include <meshsal/properties.h>
 #include <meshsal/render.h>
 
-#include <OpenMesh/Tools/Subdivider/Uniform/Sqrt3T.hh>
+#include "bench_common.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -62,16 +62,8 @@ int main(int argc, char** argv) {
     meshsal::read_mesh(data + "/meshes/psb_361_vase.off", vase);
     bench_mesh("psb_361_vase", vase, runs);
     meshsal::read_mesh(data + "/meshes/igea.off", igea);
-    meshsal::Mesh big = igea;
     bench_mesh("igea", igea, runs);
-    big.request_vertex_status();
-    big.request_edge_status();
-    big.request_face_status();
-    OpenMesh::Subdivider::Uniform::Sqrt3T<meshsal::Mesh, double> sqrt3;
-    sqrt3.attach(big);
-    sqrt3(2);
-    sqrt3.detach();
-    big.garbage_collection();
+    meshsal::Mesh big = meshsal::bench::subdivided(igea, 2);
     bench_mesh("igea sqrt3 x2", big, runs);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "bench_render: %s\n", e.what());

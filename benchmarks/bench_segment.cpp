@@ -12,13 +12,6 @@
 #include <meshsal/log.h>
 #include <meshsal/segment.h>
 
-#include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
-#include <OpenMesh/Tools/Subdivider/Uniform/Sqrt3T.hh>
-
-#include <sys/resource.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
@@ -88,19 +81,7 @@ int main(int argc, char** argv) {
   for (const Case& c : cases) {
     const std::string label = c.name + (c.subdivisions ? "^" + std::to_string(c.subdivisions) : "");
     if (!only.empty() && label != only) continue;
-    std::fflush(stdout);
-    const pid_t pid = fork();
-    if (pid == 0) {
-      try {
-        bench_mesh(dir, c.name, c.subdivisions, c.runs, opt);
-      } catch (const std::exception& e) {
-        std::fprintf(stderr, "bench_segment: %s: %s\n", c.name.c_str(), e.what());
-        _exit(1);
-      }
-      _exit(0);
-    }
-    int status = 0;
-    waitpid(pid, &status, 0);
+    bench::in_child("bench_segment", [&] { bench_mesh(dir, c.name, c.subdivisions, c.runs, opt); });
   }
   return 0;
 }

@@ -325,8 +325,9 @@ void read_mesh(std::istream& in, const std::string& format, Mesh& mesh, ReadRepo
   if (format == "om") {
     read_om_bytes(slurp(in), "-", mesh, rep);
   } else if (has_extension_reader(format)) {
-    std::string bytes = slurp(in);
-    std::istringstream is(bytes, std::ios::binary);
+    const std::string bytes = slurp(in);
+    BytesBuffer buffer(bytes);
+    std::istream is(&buffer);
     read_non_om("-", &is, format, mesh, rep);
   } else {
     throw InputError("unsupported input format '" + format + "'");
@@ -339,13 +340,9 @@ void read_mesh(const std::string& path, Mesh& mesh, ReadReport* report) {
   quiet_openmesh();
   if (path == "-") {
     std::ios::sync_with_stdio(false);
-    std::string bytes = slurp(std::cin);
-    if (bytes.empty()) throw InputError("stdin: empty input (expected .om bytes)");
-    ReadReport rep;
-    rep.format = "om";
-    read_om_bytes(bytes, path, mesh, rep);
-    finish_read(path, mesh);
-    if (report) *report = rep;
+    if (std::cin.peek() == std::istream::traits_type::eof())
+      throw InputError("stdin: empty input (expected .om bytes)");
+    read_mesh(std::cin, "om", mesh, report);
     return;
   }
   const std::string fmt = format_of(path);
