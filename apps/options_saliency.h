@@ -41,8 +41,10 @@ inline void add_saliency_options(CLI::App& app, SaliencyOptions& o) {
                                               {"dense", MarkovSolver::Dense},
                                               {"cg", MarkovSolver::ConjugateGradient}};
   g->add_option("--markov-solver", o.solver,
-                "Absorbed-time solver: auto (dense or CHOLMOD by fill), cholesky, dense, or cg "
-                "(well-conditioned systems only)")
+                "Absorbed-time solver: auto (a graph at least 1/16 full with <= 8000 patches as a packed "
+                "float matrix by conjugate gradients, else the edge list: CG, dense or CHOLMOD), "
+                "cholesky, dense, or cg (well-conditioned systems only); the last three solve the "
+                "double-precision edge list")
       ->transform(CLI::CheckedTransformer(solvers, CLI::ignore_case))
       ->default_str("auto");
 }

@@ -69,25 +69,28 @@ void bench_markov(const std::string& name, const Mesh& input, const SaliencyOpti
     for (std::size_t k = 0; k < dim; ++k) z[p * dim + k] /= count[p];
     if (seg[p] == ref.background_segment) seeds.push_back(static_cast<int>(p));
   }
-  std::vector<double> tg, tm;
+  // absorbing_passes is what the stage runs after the seeds: the graph and both passes. The graph
+  // alone is timed in the form Auto picks for it (packed when at least 1/16 full).
+  std::vector<double> tg, tall, tm;
   std::size_t fg = 0;
+  bool packed = false;
   for (int r = 0; r < runs; ++r) {
+    SaliencyResult res;
     Timer t1;
-    const AffinityGraph g = patch_graph(z, dim, so);
+    if (so.solver == MarkovSolver::Auto) {
+      const DenseAffinity g = dense_patch_graph(z, dim, so, &res);
+      packed = (res.edges_kept + n) * 16 >= n * (n + 1) / 2;
+    }
+    if (!packed) patch_graph(z, dim, so, &res);
     tg.push_back(t1.seconds());
     Timer t2;
-    const std::vector<double> sb = min_max_normalised(absorbed_time(g, seeds, so.solver));
-    double mean = 0.0;
-    for (double s : sb) mean += s;
-    mean /= double(n);
-    std::vector<int> fseeds;
-    for (std::size_t p = 0; p < n; ++p)
-      if (sb[p] > mean) fseeds.push_back(static_cast<int>(p));
-    absorbed_time(g, fseeds, so.solver);
-    tm.push_back(t2.seconds());
-    fg = fseeds.size();
+    absorbing_passes(z, dim, seeds, so, res);
+    tall.push_back(t2.seconds());
+    tm.push_back(tall.back() - tg.back());
+    fg = res.foreground_seeds;
   }
-  std::printf("| %s | %zu | %zu | %zu | %.3f | %.3f |\n", name.c_str(), n, seeds.size(), fg, median(tg), median(tm));
+  std::printf("| %s | %zu | %zu | %zu | %s | %.3f | %.3f | %.3f |\n", name.c_str(), n, seeds.size(), fg,
+              packed ? "packed float" : "edge list", median(tg), median(tm), median(tall));
   std::fflush(stdout);
 }
 
@@ -115,8 +118,8 @@ int main(int argc, char** argv) {
     bench_mesh(name, m, 3, so);
   }
   {
-    std::printf("\nMarkov passes (medians of 9)\n\n| mesh | patches | background seeds | foreground seeds | graph s | "
-                "both Markov passes s |\n|---|---|---|---|---|---|\n");
+    std::printf("\nMarkov passes (medians of 9)\n\n| mesh | patches | background seeds | foreground seeds | graph form | graph s | "
+                "both Markov passes s | graph + both passes s |\n|---|---|---|---|---|---|---|---|\n");
     Mesh m;
     read_mesh(data + "/psb_361_vase.off", m);
     bench_markov("psb_361_vase.off", m, so, 9);

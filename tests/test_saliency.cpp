@@ -8,6 +8,7 @@
 #include <meshsal/saliency.h>
 
 #include <Eigen/Dense>
+#include <omp.h>
 
 #include <algorithm>
 #include <cmath>
@@ -245,6 +246,179 @@ TEST_CASE("the conjugate gradients of Auto agree with the dense Cholesky, seeds 
   worst = 0;
   for (int i = 0; i < n; ++i) worst = std::max(worst, std::abs(ffast[i] - fdense[i]) / fdense[i]);
   CHECK(worst <= 1e-10);
+}
+
+// The packed single-precision form of an edge-list graph (weights rounded to float).
+DenseAffinity packed(const AffinityGraph& g) {
+  DenseAffinity w(g.size());
+  for (int i = 0; i < g.size(); ++i) w.row(i)[0] = static_cast<float>(g.self_loop[i]);
+  for (const auto& e : g.edges) {
+    const int lo = std::min(e.i, e.j), hi = std::max(e.i, e.j);
+    w.row(lo)[hi - lo] += static_cast<float>(e.weight);
+  }
+  return w;
+}
+
+TEST_CASE("the packed float form: a closed form exactly, and any weight layout") {
+  // Weights exact in float: the packed solve must give the closed form to double precision.
+  for (auto [a, b] : {std::pair{1.0, 1.0}, std::pair{0.5, 0.25}, std::pair{0.125, 3.0}}) {
+    const auto expected = path_closed_form(a, b);
+    AbsorbedTimeReport rep;
+    const std::vector<double> y = absorbed_time(packed(path_graph(a, b)), {0}, &rep);
+    for (int i = 0; i < 3; ++i) CHECK(y[i] == Approx(expected[i]).epsilon(1e-12));
+    CHECK(rep.nodes == 3);
+    CHECK(rep.absorbing == 1);
+    CHECK(rep.components == 1);
+    CHECK(rep.nonzeros == 5);
+  }
+  // operator() reads either triangle
+  const DenseAffinity w = packed(path_graph(0.5, 0.25));
+  CHECK(w(0, 1) == 0.5f);
+  CHECK(w(1, 0) == 0.5f);
+  CHECK(w(2, 1) == 0.25f);
+  CHECK(w(0, 2) == 0.0f);
+  CHECK(w(2, 2) == 1.0f);
+}
+
+TEST_CASE("the packed graph holds patch_graph's weights rounded to float") {
+  const int n = 300;
+  const std::vector<double> z = curve_descriptors(n, 5);
+  for (double sigma2 : {0.1, 2.0 / 300.0}) {
+    SaliencyOptions o;
+    o.sigma2 = sigma2;
+    SaliencyResult re, rp;
+    const AffinityGraph g = patch_graph(z, 25, o, &re);
+    const DenseAffinity w = dense_patch_graph(z, 25, o, &rp);
+    CHECK(rp.max_distance == re.max_distance);
+    CHECK(rp.neighbour_pairs == re.neighbour_pairs);
+    CHECK(rp.edges_kept == re.edges_kept);
+    DenseAffinity expected = packed(g);
+    int differ = 0;
+    for (int i = 0; i < n; ++i)
+      for (int j = i; j < n; ++j) {
+        const float a = w(i, j), b = expected(i, j);
+        // the packed builder's exp is within 2 ulp of std::exp: at most a rare last-bit difference
+        // of the float, never a weight present in one and absent in the other
+        CHECK((a > 0) == (b > 0));
+        if (a != b) {
+          ++differ;
+          CHECK(std::abs(a - b) <= 1.2e-7f * b);
+        }
+      }
+    INFO("sigma2 " << sigma2 << ": " << differ << " weights differ in their last bit");
+    CHECK(differ * 1000 <= n * n);
+  }
+}
+
+TEST_CASE("the packed solve agrees with the double dense Cholesky to float precision") {
+  // σ² = 0.1, the default: what Auto solves in the packed form. The weights are rounded to float
+  // (6e-8), so the absorbed times agree to ~1e-7 relative, and the foreground seeds are the same.
+  const int n = 500;
+  const std::vector<double> z = curve_descriptors(n, 3);
+  SaliencyOptions o;
+  o.sigma2 = 0.1;
+  const AffinityGraph g = patch_graph(z, 25, o);
+  const DenseAffinity w = dense_patch_graph(z, 25, o);
+  std::vector<int> seeds;
+  for (int i = 0; i < n; i += 17) seeds.push_back(i);
+  const std::vector<double> dense = absorbed_time(g, seeds, MarkovSolver::Dense);
+  const std::vector<double> fast = absorbed_time(w, seeds);
+  double worst = 0;
+  for (int i = 0; i < n; ++i) worst = std::max(worst, std::abs(fast[i] - dense[i]) / dense[i]);
+  INFO("worst relative difference " << worst);
+  CHECK(worst <= 1e-6);
+  // the whole of steps 3-5, packed (Auto) and with the edge list solved by dense Cholesky
+  SaliencyOptions od = o;
+  od.solver = MarkovSolver::Dense;
+  SaliencyResult ra, rd;
+  const std::vector<int> fa = absorbing_passes(z, 25, seeds, o, ra);
+  const std::vector<int> fd = absorbing_passes(z, 25, seeds, od, rd);
+  CHECK(fa == fd);
+  double worst_b = 0, worst_f = 0;
+  for (int i = 0; i < n; ++i) {
+    worst_b = std::max(worst_b, std::abs(ra.background[i] - rd.background[i]));
+    worst_f = std::max(worst_f, std::abs(ra.foreground[i] - rd.foreground[i]));
+  }
+  CHECK(worst_b <= 1e-6);
+  CHECK(worst_f <= 1e-6);
+}
+
+TEST_CASE("the packed solve gives the same bits for any thread count") {
+  const int n = 700;
+  const std::vector<double> z = curve_descriptors(n, 11);
+  SaliencyOptions o;
+  std::vector<int> seeds;
+  for (int i = 0; i < n; i += 23) seeds.push_back(i);
+  const int threads = omp_get_max_threads();
+  std::vector<std::vector<double>> runs;
+  for (int t : {1, 2, 3}) {
+    omp_set_num_threads(t);
+    SaliencyResult r;
+    absorbing_passes(z, 25, seeds, o, r);
+    runs.push_back(r.background);
+    runs.back().insert(runs.back().end(), r.foreground.begin(), r.foreground.end());
+  }
+  omp_set_num_threads(threads);
+  CHECK(runs[0] == runs[1]);
+  CHECK(runs[0] == runs[2]);
+}
+
+TEST_CASE("an ill-conditioned packed system falls back to CHOLMOD on the same weights") {
+  // The paper's σ² on a blob: weights down to ~1e-30 of the self-loop, absorbed times far beyond
+  // 1e6 steps, which the packed conjugate gradients do not attempt.
+  std::mt19937 rng(7);
+  std::normal_distribution<double> g(0, 1);
+  const int n = 200;
+  std::vector<double> z(static_cast<std::size_t>(n) * 25);
+  for (int i = 0; i < n; ++i) {
+    const double u = 3 * g(rng);
+    for (int k = 0; k < 25; ++k) z[i * 25 + k] = u * std::cos(k) + 0.05 * g(rng);
+  }
+  SaliencyOptions o;
+  o.sigma2 = 2.0 / 300.0;
+  o.weight_tolerance = 0.0;
+  const DenseAffinity w = dense_patch_graph(z, 25, o);
+  AffinityGraph same;  // the packed weights as an edge list (the same float values, in double)
+  same.self_loop.assign(static_cast<std::size_t>(n), 1.0);
+  for (int i = 0; i < n; ++i)
+    for (int j = i + 1; j < n; ++j)
+      if (w(i, j) > 0) same.edges.push_back({i, j, w(i, j)});
+  const std::vector<int> seeds{0, 1, 2};
+  const std::vector<double> y = absorbed_time(w, seeds);
+  const std::vector<double> ref = absorbed_time(same, seeds, MarkovSolver::Cholesky);
+  double top = 0;
+  for (int i = 0; i < n; ++i) {
+    REQUIRE(std::isfinite(y[i]));
+    CHECK(y[i] == Approx(ref[i]).epsilon(1e-12));
+    top = std::max(top, y[i]);
+  }
+  CHECK(top > 1e6);
+}
+
+TEST_CASE("the packed solve: unreachable components, invalid weights and seeds") {
+  AffinityGraph g;
+  g.self_loop = {1, 1, 1, 1, 1};
+  g.edges = {{0, 1, 1}, {1, 2, 1}, {3, 4, 0.5}};
+  AbsorbedTimeReport rep;
+  const std::vector<double> y = absorbed_time(packed(g), {0}, &rep);
+  CHECK(rep.components == 2);
+  CHECK(rep.unreachable == 2);
+  CHECK(y[0] == Approx(4.0).epsilon(1e-12));
+  CHECK(y[1] == Approx(5.0).epsilon(1e-12));
+  CHECK(y[2] == Approx(7.0).epsilon(1e-12));
+  CHECK(std::isinf(y[3]));
+  CHECK(std::isinf(y[4]));
+  for (double t : absorbed_time(packed(g), {}, &rep)) CHECK(std::isinf(t));
+  CHECK(rep.unreachable == 5);
+  CHECK_THROWS_AS(absorbed_time(packed(g), {5}), OptionError);
+  DenseAffinity bad = packed(g);
+  bad.row(1)[1] = -0.5f;
+  CHECK_THROWS_AS(absorbed_time(bad, {0}), OptionError);
+  bad.row(1)[1] = std::numeric_limits<float>::quiet_NaN();
+  CHECK_THROWS_AS(absorbed_time(bad, {0}), OptionError);
+  bad.row(1)[1] = std::numeric_limits<float>::infinity();
+  CHECK_THROWS_AS(absorbed_time(bad, {0}), OptionError);
+  CHECK(absorbed_time(DenseAffinity(0), {}).empty());
 }
 
 TEST_CASE("a component without an absorbing node gets infinite time, never NaN") {

@@ -2,6 +2,8 @@
 #include <meshsal/log.h>
 #include <meshsal/markov.h>
 
+#include "simd.h"
+
 #include <Eigen/CholmodSupport>
 #include <Eigen/Dense>
 #include <Eigen/IterativeLinearSolvers>
@@ -10,9 +12,16 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <new>
 #include <limits>
 #include <numeric>
 #include <string>
+
+#ifdef __linux__
+#include <sys/mman.h>
+#endif
 
 namespace meshsal {
 
@@ -226,6 +235,122 @@ CgOutcome conjugate_gradients(const Product& product, const Eigen::VectorXd& dia
   return out;
 }
 
+// ---- the dense single-precision form ---------------------------------------------------------
+
+// s = Σ_j a_j·x_j (j < len) and y_j += a_j·xi: one row of the upper triangle, used for its row and
+// (by symmetry) its column. The sum runs in 8 fixed lanes combined in a fixed order, so every
+// instruction set does the same arithmetic (the AVX2 clone has no fused multiply-add).
+MESHSAL_AVX2_CLONES
+double row_product(const float* a, const double* x, double xi, double* y, int len) {
+  double acc[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+  int j = 0;
+  for (; j + 8 <= len; j += 8)
+    for (int l = 0; l < 8; ++l) {
+      const double w = a[j + l];
+      acc[l] += w * x[j + l];
+      y[j + l] += w * xi;
+    }
+  double s = ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]));
+  for (; j < len; ++j) {
+    const double w = a[j];
+    s += w * x[j];
+    y[j] += w * xi;
+  }
+  return s;
+}
+
+// Counts the positive weights of a[0, len); false if one is negative, NaN or infinite.
+MESHSAL_AVX2_CLONES
+bool count_positive(const float* a, int len, int* positive) {
+  int bad = 0, pos = 0;
+  for (int j = 0; j < len; ++j) {
+    const float v = a[j];
+    bad += !(v >= 0.0f) | (v > std::numeric_limits<float>::max());
+    pos += v > 0.0f;
+  }
+  *positive = pos;
+  return bad == 0;
+}
+
+// out = W·x for the packed symmetric W, reading each stored weight once. The rows are cut into a
+// fixed number of blocks of about equal weight counts (whatever the thread count); each block adds
+// its rows' and columns' contributions into its own buffer, and the buffers are added in block
+// order: the same sums in the same order for any thread count.
+class PackedProduct {
+ public:
+  static constexpr int kBlocks = 16;
+  explicit PackedProduct(const DenseAffinity& w) : w_(w), n_(w.size()) {
+    const std::size_t ns = static_cast<std::size_t>(n_), total = ns * (ns + 1) / 2;
+    std::size_t done = 0;
+    int r = 0;
+    start_[0] = 0;
+    for (int b = 1; b < kBlocks; ++b) {
+      while (r < n_ && done < total / kBlocks * static_cast<std::size_t>(b)) done += ns - static_cast<std::size_t>(r++);
+      start_[b] = r;
+    }
+    start_[kBlocks] = n_;
+    partial_.assign(static_cast<std::size_t>(kBlocks) * ns, 0.0);
+  }
+  /// out = W·x, or (with_diagonal false) the off-diagonal part of W times x
+  void operator()(const double* x, double* out, bool with_diagonal = true) {
+    const std::size_t ns = static_cast<std::size_t>(n_);
+#pragma omp parallel for schedule(dynamic, 1)
+    for (int b = 0; b < kBlocks; ++b) {
+      double* y = partial_.data() + static_cast<std::size_t>(b) * ns;
+      std::fill(y + start_[b], y + n_, 0.0);
+      for (int i = start_[b]; i < start_[b + 1]; ++i) {
+        const float* a = w_.row(i);
+        const double self = with_diagonal ? static_cast<double>(a[0]) * x[i] : 0.0;
+        const double own = self + row_product(a + 1, x + i + 1, x[i], y + i + 1, n_ - i - 1);
+        y[i] += own;
+      }
+    }
+#pragma omp parallel for schedule(static)
+    for (int i = 0; i < n_; ++i) {
+      double s = 0.0;
+      for (int b = 0; b < kBlocks && start_[b] <= i; ++b) s += partial_[static_cast<std::size_t>(b) * ns + static_cast<std::size_t>(i)];
+      out[i] = s;
+    }
+  }
+
+ private:
+  const DenseAffinity& w_;
+  int n_;
+  int start_[kBlocks + 1];
+  std::vector<double> partial_;
+};
+
+// Connected components of the graph of positive weights, by breadth-first search that scans only
+// the nodes not reached yet: on a near-complete graph that list empties after a few nodes, so the
+// cost is ~n·(a few) instead of n². Returns each node's component (numbered by lowest node).
+std::vector<int> dense_components(const DenseAffinity& w, std::size_t* count) {
+  const int n = w.size();
+  std::vector<int> comp(static_cast<std::size_t>(n), -1), unvisited, queue;
+  unvisited.reserve(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) unvisited.push_back(i);
+  std::size_t c = 0;
+  std::size_t head = 0;
+  while (!unvisited.empty()) {
+    const int s = unvisited.front();
+    unvisited.erase(unvisited.begin());
+    comp[s] = static_cast<int>(c);
+    queue.assign(1, s);
+    head = 0;
+    while (head < queue.size() && !unvisited.empty()) {
+      const int u = queue[head++];
+      std::size_t keep = 0;
+      for (int v : unvisited) {
+        if (w(u, v) > 0.0f) comp[v] = static_cast<int>(c), queue.push_back(v);
+        else unvisited[keep++] = v;
+      }
+      unvisited.resize(keep);
+    }
+    ++c;
+  }
+  *count = c;
+  return comp;
+}
+
 }  // namespace
 
 std::vector<double> absorbed_time(const AffinityGraph& g, const std::vector<int>& absorbing,
@@ -373,6 +498,123 @@ std::vector<double> absorbed_time(const AffinityGraph& g, const std::vector<int>
     report->unreachable = static_cast<std::size_t>(n - m);
     report->nonzeros = nonzeros;
   }
+  return y;
+}
+
+DenseAffinity::DenseAffinity(int n) : n_(n) {
+  if (n < 0) throw OptionError("DenseAffinity: negative size");
+  const std::size_t count = static_cast<std::size_t>(n) * (static_cast<std::size_t>(n) + 1) / 2;
+  const std::size_t bytes = std::max<std::size_t>(count * sizeof(float), 1);
+  void* p = nullptr;
+#ifdef __linux__
+  constexpr std::size_t huge = std::size_t(2) << 20;
+  if (bytes >= huge) {
+    p = std::aligned_alloc(huge, (bytes + huge - 1) / huge * huge);
+    if (p) madvise(p, bytes, MADV_HUGEPAGE);  // a hint: without it, ordinary pages
+  }
+#endif
+  if (!p) p = std::malloc(bytes);
+  if (!p) throw std::bad_alloc();
+  data_.reset(static_cast<float*>(p));
+  std::memset(p, 0, count * sizeof(float));
+}
+
+void DenseAffinity::Free::operator()(float* p) const noexcept { std::free(p); }
+
+std::vector<double> absorbed_time(const DenseAffinity& w, const std::vector<int>& absorbing,
+                                  AbsorbedTimeReport* report) {
+  const int n = w.size();
+  const std::size_t ns = static_cast<std::size_t>(n);
+  std::size_t nonzeros = 0;
+  for (int i = 0; i < n; ++i) {
+    const float* a = w.row(i);
+    int positive = 0;
+    if (!count_positive(a, n - i, &positive))
+      throw OptionError("absorbed_time: a weight of row " + std::to_string(i) + " is negative or not finite");
+    nonzeros += static_cast<std::size_t>(positive - (a[0] > 0.0f));
+  }
+  std::vector<double> is_absorbing(ns, 0.0);
+  for (int s : absorbing) {
+    if (s < 0 || s >= n)
+      throw OptionError("absorbed_time: absorbing node " + std::to_string(s) + " out of range [0, " +
+                        std::to_string(n) + ")");
+    is_absorbing[static_cast<std::size_t>(s)] = 1.0;
+  }
+  PackedProduct product(w);
+  std::vector<double> off_sum(ns), a_sum(ns);
+  product(std::vector<double>(ns, 1.0).data(), off_sum.data(), false);  // Σ_{j≠i} W_ij
+  product(is_absorbing.data(), a_sum.data());                    // A·1 = W[:, absorbing]·1
+  std::size_t components = 0;
+  const std::vector<int> comp = dense_components(w, &components);
+  std::vector<char> reaches(components, 0);
+  for (int i = 0; i < n; ++i)
+    if (a_sum[i] > 0.0) reaches[static_cast<std::size_t>(comp[i])] = 1;
+  std::vector<int> solved;
+  for (int i = 0; i < n; ++i)
+    if (reaches[static_cast<std::size_t>(comp[i])]) solved.push_back(i);
+  const int m = static_cast<int>(solved.size());
+  if (report) {
+    report->nodes = ns;
+    report->absorbing = static_cast<std::size_t>(std::count(is_absorbing.begin(), is_absorbing.end(), 1.0));
+    report->components = components;
+    report->unreachable = ns - solved.size();
+    report->nonzeros = nonzeros + solved.size();
+  }
+  std::vector<double> y(ns, std::numeric_limits<double>::infinity());
+  if (m == 0) return y;
+  if (m < n) {
+    // Unreachable components share no weight with the rest: solve the rest on its own.
+    DenseAffinity sub(m);
+    std::vector<int> sub_absorbing;
+    for (int r = 0; r < m; ++r) {
+      float* out = sub.row(r);
+      for (int c = r; c < m; ++c) out[c - r] = w(solved[r], solved[c]);
+      if (is_absorbing[solved[r]] > 0.0) sub_absorbing.push_back(r);
+    }
+    const std::vector<double> ys = absorbed_time(sub, sub_absorbing, nullptr);
+    for (int r = 0; r < m; ++r) y[solved[r]] = ys[r];
+    return y;
+  }
+
+  // (D − W)_ii = Σ_{j≠i} W_ij + a_i, summed without W_ii so that nothing cancels; b = D·1.
+  Eigen::VectorXd diag(n), rhs(n), absorption(n), self(n);  // self: W_ii
+  double slowest = 1.0;
+  for (int i = 0; i < n; ++i) {
+    self[i] = w.row(i)[0];
+    const double off = off_sum[i];
+    diag[i] = off + a_sum[i];
+    rhs[i] = self[i] + off + a_sum[i];
+    absorption[i] = a_sum[i];
+    slowest = std::max(slowest, rhs[i] / diag[i]);
+  }
+  bool converged = false;
+  Eigen::VectorXd x;
+  if (slowest <= 1e6) {
+    Eigen::VectorXd wv(n);
+    const CgOutcome cg = conjugate_gradients(
+        [&](const Eigen::VectorXd& v, Eigen::VectorXd& out) {
+          product(v.data(), wv.data(), false);
+          out = diag.cwiseProduct(v) - wv;
+        },
+        diag, rhs, absorption, kCgTolerance, 200, x);
+    log_info("absorbed_time: conjugate gradients on the packed float matrix, " + std::to_string(cg.iterations) +
+             " iterations, relative residual " + format_g(cg.residual));
+    converged = cg.converged;
+  }
+  if (!converged) {
+    // Ill-conditioned (tiny weights only, e.g. a small σ²): CHOLMOD on the same weights.
+    log_info("absorbed_time: the packed system is ill-conditioned; using CHOLMOD");
+    AffinityGraph g;
+    g.self_loop.resize(ns);
+    for (int i = 0; i < n; ++i) {
+      const float* a = w.row(i);
+      g.self_loop[i] = a[0];
+      for (int j = i + 1; j < n; ++j)
+        if (a[j - i] > 0.0f) g.edges.push_back({i, j, a[j - i]});
+    }
+    return absorbed_time(g, absorbing, MarkovSolver::Cholesky, nullptr);
+  }
+  for (int i = 0; i < n; ++i) y[i] = std::max(1.0, x[i]);  // y ≥ 1 exactly; rounding can dip
   return y;
 }
 

@@ -3,8 +3,12 @@
 #include <meshsal/properties.h>
 #include <meshsal/saliency.h>
 
+#include "simd.h"
+
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 #include <sstream>
 #include <string>
@@ -31,6 +35,7 @@ double squared_distance(const double* a, const double* b, std::size_t dim) {
 // out[j − j0] = squared_distance(z_i, z_j) for j in [j0, n), from the transposed descriptors
 // zt (dim × n): the loop over j vectorises, and each value is summed in the same order (k = 0, 1,
 // …) with the same operations as squared_distance, so it is the same double.
+MESHSAL_AVX2_CLONES
 void squared_distance_row(const std::vector<double>& zt, int n, std::size_t dim, int i, int j0, double* out) {
   const std::size_t ns = static_cast<std::size_t>(n);
   for (int j = j0; j < n; ++j) out[j - j0] = 0.0;
@@ -43,6 +48,59 @@ void squared_distance_row(const std::vector<double>& zt, int n, std::size_t dim,
       out[j - j0] += t * t;
     }
   }
+}
+
+// exp(x) in double for x ≤ 0, in a form the compiler vectorises (std::exp is a call per value):
+// x = k·ln 2 + r with |r| ≤ ln 2 / 2 (k by rounding through 1.5·2⁵², ln 2 split in two parts),
+// exp(r) by its Taylor series to degree 13 (truncation < 1e-17 relative), 2^k built from the
+// exponent bits. Within 2 ulp of std::exp; 0 below −708 (where 2^k would be subnormal).
+inline double exp_nonpositive(double x) {
+  constexpr double log2e = 1.4426950408889634, ln2_hi = 0.693145751953125, ln2_lo = 1.4286068203094173e-06;
+  constexpr double shifter = 6755399441055744.0;  // 1.5·2⁵²: adding it rounds to an integer
+  const double t = x * log2e + shifter;
+  const double k = t - shifter;
+  const double r = (x - k * ln2_hi) - k * ln2_lo;
+  double p = 1.0 / 6227020800.0;  // 1/13!
+  p = p * r + 1.0 / 479001600.0;
+  p = p * r + 1.0 / 39916800.0;
+  p = p * r + 1.0 / 3628800.0;
+  p = p * r + 1.0 / 362880.0;
+  p = p * r + 1.0 / 40320.0;
+  p = p * r + 1.0 / 5040.0;
+  p = p * r + 1.0 / 720.0;
+  p = p * r + 1.0 / 120.0;
+  p = p * r + 1.0 / 24.0;
+  p = p * r + 1.0 / 6.0;
+  p = p * r + 0.5;
+  p = p * r + 1.0;
+  p = p * r + 1.0;
+  std::int64_t bits_t, bits_s;
+  std::memcpy(&bits_t, &t, sizeof t);
+  std::memcpy(&bits_s, &shifter, sizeof shifter);
+  const std::int64_t e = (bits_t - bits_s + 1023) << 52;  // k + 1023 in the exponent field
+  double scale;
+  std::memcpy(&scale, &e, sizeof e);
+  return x < -708.0 ? 0.0 : p * scale;
+}
+
+// One row of the packed graph: out[j] = float(w_ij) for the pairs after i, from their squared
+// distances d2; 0 beyond the neighbourhood or below the tolerance (kept = threshold ≤ w). Returns
+// the number of neighbours (d̂ ≤ neighbourhood); *kept gets the number of positive weights.
+MESHSAL_AVX2_CLONES
+int weights_row(const double* d2, const double* threshold, int len, double inv_scale, double neighbourhood,
+                double exponent, float* out, int* kept) {
+  int neighbours = 0, positive = 0;
+  for (int j = 0; j < len; ++j) {
+    const double dh = std::sqrt(d2[j]) * inv_scale;
+    const bool near = dh <= neighbourhood;
+    const double w = exp_nonpositive(dh * exponent);
+    const float value = near && w > 0.0 && w >= threshold[j] ? static_cast<float>(w) : 0.0f;
+    out[j] = value;
+    neighbours += near;
+    positive += value > 0.0f;
+  }
+  *kept = positive;
+  return neighbours;
 }
 
 // Sorted distinct values of `ids` that are >= 0, and each value's rank.
@@ -82,62 +140,98 @@ const char* solver_name(MarkovSolver s) {
 
 }  // namespace
 
-AffinityGraph patch_graph(const std::vector<double>& z, std::size_t dim, const SaliencyOptions& o,
-                          SaliencyResult* result) {
-  check_options(o);
-  if (dim == 0 || z.size() % dim) throw OptionError("patch_graph: descriptor array is not n x dim");
-  const int n = static_cast<int>(z.size() / dim);
+namespace {
 
-  // Largest distance and each patch's nearest neighbour: every ordered pair, rows in parallel
-  // (max and min are exact in any order).
+// What both graph forms share: the largest distance (d̂'s denominator), the weights' scale and
+// each patch's strongest edge weight (the tolerance's reference, see patch_graph).
+struct GraphScales {
+  std::vector<double> zt;  // descriptors transposed: dim × n
+  double inv_scale = 0.0;  // 1 / max distance (0 if all descriptors are equal)
+  double wfactor = 1.0;    // d̂ of the weights = d̂ · wfactor
+  double max_d = 0.0, weight_d = 0.0;
+  std::vector<double> strongest;
+};
+
+GraphScales graph_scales(const std::vector<double>& z, std::size_t dim, int n, const SaliencyOptions& o) {
+  GraphScales g;
+  // Largest distance and each patch's nearest neighbour: every pair once (upper triangle), rows in
+  // parallel, the column minima per thread; max and min are exact in any order.
   std::vector<double> row_max(static_cast<std::size_t>(n), 0.0),
       row_min(static_cast<std::size_t>(n), std::numeric_limits<double>::infinity());
-  std::vector<double> zt(z.size());  // transposed: dim × n
+  g.zt.resize(z.size());
   for (int i = 0; i < n; ++i)
-    for (std::size_t k = 0; k < dim; ++k) zt[k * static_cast<std::size_t>(n) + static_cast<std::size_t>(i)] = z[i * dim + k];
+    for (std::size_t k = 0; k < dim; ++k) g.zt[k * static_cast<std::size_t>(n) + static_cast<std::size_t>(i)] = z[i * dim + k];
 #pragma omp parallel
   {
-    std::vector<double> d2(static_cast<std::size_t>(n));
+    std::vector<double> d2(static_cast<std::size_t>(n)), col_min(static_cast<std::size_t>(n), std::numeric_limits<double>::infinity());
 #pragma omp for schedule(dynamic, 16)
     for (int i = 0; i < n; ++i) {
-      squared_distance_row(zt, n, dim, i, 0, d2.data());
+      squared_distance_row(g.zt, n, dim, i, i + 1, d2.data());
       double hi = 0.0, lo = std::numeric_limits<double>::infinity();
-      for (int j = 0; j < n; ++j) {
-        if (j == i) continue;
-        hi = std::max(hi, d2[j]), lo = std::min(lo, d2[j]);
+      for (int j = i + 1; j < n; ++j) {
+        const double d = d2[j - i - 1];
+        hi = std::max(hi, d), lo = std::min(lo, d);
+        col_min[j] = std::min(col_min[j], d);
       }
-      row_max[i] = hi, row_min[i] = lo;
+      row_max[i] = hi, row_min[i] = std::min(row_min[i], lo);
     }
+#pragma omp critical
+    for (int j = 0; j < n; ++j) row_min[j] = std::min(row_min[j], col_min[j]);
   }
-  const double max_d = n > 0 ? std::sqrt(*std::max_element(row_max.begin(), row_max.end())) : 0.0;
-  const double inv_scale = max_d > 0.0 ? 1.0 / max_d : 0.0;
+  g.max_d = n > 0 ? std::sqrt(*std::max_element(row_max.begin(), row_max.end())) : 0.0;
+  g.inv_scale = g.max_d > 0.0 ? 1.0 / g.max_d : 0.0;
   // The weights' scale: the maximum (paper) or the median over all pairs (exact: nth_element on
   // every pair's distance, a deterministic value whatever the thread count).
-  double weight_d = max_d;
+  g.weight_d = g.max_d;
   if (o.distance_scale == DistanceScale::Median && n > 1) {
     std::vector<double> all;
     all.reserve(static_cast<std::size_t>(n) * static_cast<std::size_t>(n - 1) / 2);
     std::vector<double> d2(static_cast<std::size_t>(n));
     for (int i = 0; i < n; ++i) {
-      squared_distance_row(zt, n, dim, i, i + 1, d2.data());
+      squared_distance_row(g.zt, n, dim, i, i + 1, d2.data());
       all.insert(all.end(), d2.begin(), d2.begin() + (n - i - 1));
     }
     auto mid = all.begin() + static_cast<std::ptrdiff_t>(all.size() / 2);
     std::nth_element(all.begin(), mid, all.end());
-    weight_d = std::sqrt(*mid);
-    if (!(weight_d > 0.0)) weight_d = max_d;
+    g.weight_d = std::sqrt(*mid);
+    if (!(g.weight_d > 0.0)) g.weight_d = g.max_d;
   }
-  const double inv_weight = weight_d > 0.0 ? 1.0 / weight_d : 0.0;
-  const double wfactor = inv_weight / (inv_scale > 0.0 ? inv_scale : 1.0);  // d̂_w = d̂ · wfactor
+  const double inv_weight = g.weight_d > 0.0 ? 1.0 / g.weight_d : 0.0;
+  g.wfactor = inv_weight / (g.inv_scale > 0.0 ? g.inv_scale : 1.0);
   // The tolerance is relative to each patch's strongest edge (the nearest neighbour's weight), a
   // lower bound of its row of D − W: a dropped weight then perturbs every row by less than
   // tolerance × its diagonal, also for a patch whose edges are all weak (whose absorbed time is
   // huge and hangs on exactly those weights).
-  std::vector<double> strongest(static_cast<std::size_t>(n), 0.0);
+  g.strongest.assign(static_cast<std::size_t>(n), 0.0);
   for (int i = 0; i < n; ++i) {
-    const double dh = std::sqrt(row_min[i]) * inv_scale;
-    if (dh <= o.neighbourhood) strongest[i] = std::exp(-dh * wfactor / o.sigma2);
+    const double dh = std::sqrt(row_min[i]) * g.inv_scale;
+    if (dh <= o.neighbourhood) g.strongest[i] = std::exp(-dh * g.wfactor / o.sigma2);
   }
+  return g;
+}
+
+int descriptor_count(const std::vector<double>& z, std::size_t dim) {
+  if (dim == 0 || z.size() % dim) throw OptionError("patch_graph: descriptor array is not n x dim");
+  if (z.size() / dim > static_cast<std::size_t>(std::numeric_limits<int>::max() / 2))
+    throw OptionError("patch_graph: too many patches");
+  return static_cast<int>(z.size() / dim);
+}
+
+void fill_result(const GraphScales& g, std::size_t neighbours, std::size_t kept, SaliencyResult* result) {
+  if (!result) return;
+  result->max_distance = g.max_d;
+  result->weight_distance_scale = g.weight_d;
+  result->neighbour_pairs = neighbours;
+  result->edges_kept = kept;
+}
+
+}  // namespace
+
+AffinityGraph patch_graph(const std::vector<double>& z, std::size_t dim, const SaliencyOptions& o,
+                          SaliencyResult* result) {
+  check_options(o);
+  const int n = descriptor_count(z, dim);
+  const GraphScales sc = graph_scales(z, dim, n, o);
 
   // Edges with d̂ ≤ neighbourhood and w ≥ tolerance × min(strongest), per row, joined in row order.
   std::vector<std::vector<WeightedEdge>> rows(static_cast<std::size_t>(n));
@@ -147,15 +241,15 @@ AffinityGraph patch_graph(const std::vector<double>& z, std::size_t dim, const S
     std::vector<double> d2(static_cast<std::size_t>(n));
 #pragma omp for schedule(dynamic, 16)
     for (int i = 0; i < n; ++i) {
-      squared_distance_row(zt, n, dim, i, i + 1, d2.data());
+      squared_distance_row(sc.zt, n, dim, i, i + 1, d2.data());
       rows[i].reserve(static_cast<std::size_t>(n - i - 1));  // no regrowth (page faults dominate)
       std::size_t neighbours = 0;
       for (int j = i + 1; j < n; ++j) {
-        const double dh = std::sqrt(d2[j - i - 1]) * inv_scale;
+        const double dh = std::sqrt(d2[j - i - 1]) * sc.inv_scale;
         if (dh > o.neighbourhood) continue;
         ++neighbours;
-        const double w = std::exp(-dh * wfactor / o.sigma2);
-        if (w > 0.0 && w >= o.weight_tolerance * std::min(strongest[i], strongest[j])) rows[i].push_back({i, j, w});
+        const double w = std::exp(-dh * sc.wfactor / o.sigma2);
+        if (w > 0.0 && w >= o.weight_tolerance * std::min(sc.strongest[i], sc.strongest[j])) rows[i].push_back({i, j, w});
       }
       row_neighbours[i] = neighbours;
     }
@@ -166,13 +260,83 @@ AffinityGraph patch_graph(const std::vector<double>& z, std::size_t dim, const S
   for (int i = 0; i < n; ++i) total += rows[i].size(), neighbours += row_neighbours[i];
   g.edges.reserve(total);
   for (auto& r : rows) g.edges.insert(g.edges.end(), r.begin(), r.end());
-  if (result) {
-    result->max_distance = max_d;
-    result->weight_distance_scale = weight_d;
-    result->neighbour_pairs = neighbours;
-    result->edges_kept = total;
-  }
+  fill_result(sc, neighbours, total, result);
   return g;
+}
+
+DenseAffinity dense_patch_graph(const std::vector<double>& z, std::size_t dim, const SaliencyOptions& o,
+                                SaliencyResult* result) {
+  check_options(o);
+  const int n = descriptor_count(z, dim);
+  const GraphScales sc = graph_scales(z, dim, n, o);
+  DenseAffinity w(n);
+  std::vector<std::size_t> row_neighbours(static_cast<std::size_t>(n), 0), row_kept(static_cast<std::size_t>(n), 0);
+  const double exponent = -sc.wfactor / o.sigma2;
+#pragma omp parallel
+  {
+    std::vector<double> d2(static_cast<std::size_t>(n)), threshold(static_cast<std::size_t>(n));
+#pragma omp for schedule(dynamic, 16)
+    for (int i = 0; i < n; ++i) {
+      squared_distance_row(sc.zt, n, dim, i, i + 1, d2.data());
+      for (int j = i + 1; j < n; ++j) threshold[j - i - 1] = o.weight_tolerance * std::min(sc.strongest[i], sc.strongest[j]);
+      float* out = w.row(i);
+      out[0] = 1.0f;
+      int kept = 0;
+      row_neighbours[i] = static_cast<std::size_t>(
+          weights_row(d2.data(), threshold.data(), n - i - 1, sc.inv_scale, o.neighbourhood, exponent, out + 1, &kept));
+      row_kept[i] = static_cast<std::size_t>(kept);
+    }
+  }
+  std::size_t neighbours = 0, kept = 0;
+  for (int i = 0; i < n; ++i) neighbours += row_neighbours[i], kept += row_kept[i];
+  fill_result(sc, neighbours, kept, result);
+  return w;
+}
+
+std::vector<int> absorbing_passes(const std::vector<double>& z, std::size_t dim,
+                                  const std::vector<int>& background_seeds, const SaliencyOptions& o,
+                                  SaliencyResult& r) {
+  check_options(o);
+  const int n = descriptor_count(z, dim);
+  // Auto: the packed single-precision form when the graph is at least 1/16 full (σ² = 0.1 keeps
+  // every pair within the neighbourhood), else the sparse edge list (small σ²).
+  DenseAffinity dense;
+  AffinityGraph sparse;
+  bool packed = false;
+  if (o.solver == MarkovSolver::Auto && n <= kMaxPackedPatches) {
+    dense = dense_patch_graph(z, dim, o, &r);
+    const std::size_t entries = r.edges_kept + static_cast<std::size_t>(n);
+    packed = entries * 16 >= static_cast<std::size_t>(n) * (static_cast<std::size_t>(n) + 1) / 2;
+    if (!packed) dense = DenseAffinity();
+  }
+  if (!packed) sparse = patch_graph(z, dim, o, &r);
+  auto absorbed = [&](const std::vector<int>& seeds, AbsorbedTimeReport* rep) {
+    return packed ? absorbed_time(dense, seeds, rep) : absorbed_time(sparse, seeds, o.solver, rep);
+  };
+
+  AbsorbedTimeReport rep;
+  std::vector<double> y = absorbed(background_seeds, &rep);
+  r.unreachable_background = rep.unreachable;
+  clamp_unreachable(y);  // the seeds themselves are always absorbed
+  r.background = min_max_normalised(y);
+
+  double mean = 0.0;
+  for (double s : r.background) mean += s;
+  mean /= n;
+  std::vector<int> foreground_seeds;
+  for (int p = 0; p < n; ++p)
+    if (r.background[p] > mean) foreground_seeds.push_back(p);
+  r.foreground_seeds = foreground_seeds.size();
+  std::vector<double> yf = absorbed(foreground_seeds, &rep);
+  r.unreachable_foreground = rep.unreachable;
+  r.foreground.assign(static_cast<std::size_t>(n), 0.0);
+  if (clamp_unreachable(yf)) {
+    const std::vector<double> t = min_max_normalised(yf);
+    for (int p = 0; p < n; ++p) r.foreground[p] = 1.0 - t[p];
+  } else {
+    log_warning("saliency: the background map is constant, so there is no foreground; S_f = 0");
+  }
+  return foreground_seeds;
 }
 
 SaliencyResult saliency(Mesh& mesh, const SaliencyOptions& o) {
@@ -258,30 +422,8 @@ SaliencyResult saliency(Mesh& mesh, const SaliencyOptions& o) {
     if (seg_of[p] == best) background_seeds.push_back(p);
   r.background_seeds = background_seeds.size();
 
-  // The two passes share the graph.
-  const AffinityGraph g = patch_graph(z, dim, o, &r);
-  AbsorbedTimeReport rep;
-  std::vector<double> y = absorbed_time(g, background_seeds, o.solver, &rep);
-  r.unreachable_background = rep.unreachable;
-  clamp_unreachable(y);  // the seeds themselves are always absorbed
-  r.background = min_max_normalised(y);
-
-  double mean = 0.0;
-  for (double s : r.background) mean += s;
-  mean /= n;
-  std::vector<int> foreground_seeds;
-  for (int p = 0; p < n; ++p)
-    if (r.background[p] > mean) foreground_seeds.push_back(p);
-  r.foreground_seeds = foreground_seeds.size();
-  std::vector<double> yf = absorbed_time(g, foreground_seeds, o.solver, &rep);
-  r.unreachable_foreground = rep.unreachable;
-  r.foreground.assign(static_cast<std::size_t>(n), 0.0);
-  if (clamp_unreachable(yf)) {
-    const std::vector<double> t = min_max_normalised(yf);
-    for (int p = 0; p < n; ++p) r.foreground[p] = 1.0 - t[p];
-  } else {
-    log_warning("saliency: the background map is constant, so there is no foreground; S_f = 0");
-  }
+  // The graph and the two passes.
+  const std::vector<int> foreground_seeds = absorbing_passes(z, dim, background_seeds, o, r);
   if (r.unreachable_background || r.unreachable_foreground)
     log_warning("saliency: " + std::to_string(r.unreachable_background) + " (background pass) and " +
                 std::to_string(r.unreachable_foreground) +

@@ -11,6 +11,7 @@
 #pragma once
 
 #include <cstddef>
+#include <memory>
 #include <vector>
 
 namespace meshsal {
@@ -30,13 +31,42 @@ struct AffinityGraph {
   int size() const { return static_cast<int>(self_loop.size()); }
 };
 
+/// A symmetric non-negative affinity matrix stored densely in single precision: the upper triangle
+/// row by row, row i holding W_ii, W_i,i+1, …, W_i,n−1 (n(n+1)/2 floats). The saliency stage's
+/// graphs at σ² = 0.1 are 60–100 % full; this form is a quarter of a full double matrix, so the
+/// matrix-vector products the solve repeats read each weight once from a few MB instead of tens.
+/// Move-only; the storage is allocated in 2 MB pages where the system has them (Linux), since
+/// faulting in tens of MB page by page costs more than the whole solve on virtual machines.
+class DenseAffinity {
+ public:
+  DenseAffinity() = default;
+  explicit DenseAffinity(int n);  ///< all weights 0
+  int size() const { return n_; }
+  float* row(int i) { return data_.get() + offset(i); }              ///< W_ii … W_i,n−1
+  const float* row(int i) const { return data_.get() + offset(i); }  ///< W_ii … W_i,n−1
+  float operator()(int i, int j) const { return i <= j ? row(i)[j - i] : row(j)[i - j]; }
+
+ private:
+  std::size_t offset(int i) const {
+    const std::size_t k = static_cast<std::size_t>(i), m = static_cast<std::size_t>(n_);
+    return k * m - k * (k - 1) / 2;  // rows 0 … i−1 hold n, n−1, …, n−i+1 weights
+  }
+  struct Free {
+    void operator()(float* p) const noexcept;
+  };
+  int n_ = 0;
+  std::unique_ptr<float[], Free> data_;
+};
+
 enum class MarkovSolver {
   Auto,               ///< For a system at least 1/16 full with ≤ 8000 rows (real meshes' descriptor
                       ///< graphs are 60–95 % full) whose slowest node stays ≤ 1e6 steps
                       ///< (b_i / (D − W)_ii): Jacobi-preconditioned CG on the dense matrix to a
                       ///< componentwise backward error ≤ 1e-13 (at most 200 iterations); else, or
                       ///< if CG does not get there, dense Cholesky; a dense factorisation that loses
-                      ///< positivity to rounding retries with sparse Cholesky (CHOLMOD)
+                      ///< positivity to rounding retries with sparse Cholesky (CHOLMOD). (The
+                      ///< saliency stage's Auto builds the graph as a DenseAffinity instead when it
+                      ///< is at least 1/16 full: saliency.h, absorbing_passes.)
   Cholesky,           ///< sparse Cholesky (CHOLMOD supernodal); exact to rounding
   Dense,              ///< dense Cholesky (Eigen LLT); exact to rounding, n² memory
   ConjugateGradient,  ///< Jacobi-preconditioned CG (dense or sparse matrix as for Auto) to a
@@ -62,6 +92,15 @@ struct AbsorbedTimeReport {
 /// the factorisation fails (it cannot for valid input).
 std::vector<double> absorbed_time(const AffinityGraph& graph, const std::vector<int>& absorbing,
                                   MarkovSolver solver = MarkovSolver::Auto,
+                                  AbsorbedTimeReport* report = nullptr);
+
+/// The same for a dense single-precision graph, solved by Jacobi-preconditioned conjugate gradients
+/// on the packed matrix to a componentwise backward error ≤ 1e-13 relative to the stored weights
+/// (the weights themselves are the double ones rounded to float: 6e-8 relative, below what the
+/// single-precision descriptors they come from determine). Systems too ill-conditioned for that
+/// (a node slower than 1e6 steps, or no convergence in 200 iterations) are solved by CHOLMOD on
+/// the same weights. Deterministic for any thread count: the products sum in fixed blocks.
+std::vector<double> absorbed_time(const DenseAffinity& graph, const std::vector<int>& absorbing,
                                   AbsorbedTimeReport* report = nullptr);
 
 /// Maps values linearly onto [0,1] (min → 0, max → 1). A constant vector maps to all 0.

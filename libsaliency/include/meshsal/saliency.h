@@ -83,9 +83,27 @@ struct SaliencyResult {
 /// different lengths or are not finite, or a patch spans two segments.
 SaliencyResult saliency(Mesh& mesh, const SaliencyOptions& options = {});
 
+/// Auto's packed dense form is used up to this many patches (n(n+1)/2 floats: 128 MB at 8000).
+constexpr int kMaxPackedPatches = 8000;
+
 /// The descriptor-space graph of step 3 over the rows of `descriptors` (n × dim, row-major).
 /// `result` (optional) receives max_distance, neighbour_pairs and edges_kept.
 AffinityGraph patch_graph(const std::vector<double>& descriptors, std::size_t dim,
                           const SaliencyOptions& options, SaliencyResult* result = nullptr);
+
+/// The same graph as a packed single-precision matrix: the same weights rounded to float, 0 for
+/// the pairs patch_graph drops, self-loops 1. What MarkovSolver::Auto solves when the graph is at
+/// least 1/16 full (σ² = 0.1: every pair within the neighbourhood is kept).
+DenseAffinity dense_patch_graph(const std::vector<double>& descriptors, std::size_t dim,
+                                const SaliencyOptions& options, SaliencyResult* result = nullptr);
+
+/// Steps 3–5, what saliency() runs once the seeds are chosen: the graph (packed when Auto and at
+/// least 1/16 full with at most kMaxPackedPatches patches, else patch_graph's edge list solved by
+/// `options.solver`), the background pass from `background_seeds` and the foreground pass. Fills
+/// `result`'s background, foreground, foreground_seeds, graph counts and unreachable counts;
+/// returns the foreground seeds (dense patch indices).
+std::vector<int> absorbing_passes(const std::vector<double>& descriptors, std::size_t dim,
+                                  const std::vector<int>& background_seeds, const SaliencyOptions& options,
+                                  SaliencyResult& result);
 
 }  // namespace meshsal

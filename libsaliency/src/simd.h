@@ -1,0 +1,11 @@
+// simd.h (internal): MESHSAL_AVX2_CLONES marks a hot loop to be compiled twice, for AVX2 and for
+// the baseline x86-64 (SSE2), the loader picking one by the CPU (GCC target_clones, an ifunc).
+// Only for loops whose arithmetic is the same either way: elementwise operations, or sums in
+// explicitly fixed lanes; the AVX2 clone has no fused multiply-add, so it rounds the same.
+#pragma once
+
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
+#define MESHSAL_AVX2_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define MESHSAL_AVX2_CLONES
+#endif
