@@ -36,6 +36,18 @@ inline void add_saliency_options(CLI::App& app, SaliencyOptions& o) {
                 "all patch pairs (the neighbourhood rule always uses the max)")
       ->transform(CLI::CheckedTransformer(scales, CLI::ignore_case))
       ->default_str("max");
+  std::map<std::string, BackgroundPrior> priors{{"variance", BackgroundPrior::Variance},
+                                                {"flattest", BackgroundPrior::Flattest}};
+  g->add_option("--background", o.background,
+                "Background seeds: the segment of smallest descriptor variance (variance, the paper) "
+                "or of smallest mean |mean curvature| (flattest; docs/evaluation.md)")
+      ->transform(CLI::CheckedTransformer(priors, CLI::ignore_case))
+      ->default_str("variance");
+  g->add_option("--curvature-weight", o.curvature_weight,
+                "Append this weight x the patch's mean |H| x 1.5% of the mesh scale to every patch "
+                "descriptor (0: the paper's descriptor; docs/evaluation.md)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   std::map<std::string, MarkovSolver> solvers{{"auto", MarkovSolver::Auto},
                                               {"cholesky", MarkovSolver::Cholesky},
                                               {"dense", MarkovSolver::Dense},

@@ -34,7 +34,9 @@ set_source_files_properties(src/describe.cpp PROPERTIES COMPILE_OPTIONS "-O3;-fn
 meshsal_add_module(segment SOURCES src/segment.cpp src/segment_graph.cpp src/segment_ncut.cpp
                             src/segment_patches.cpp
                    DEPENDS core PRIVATE_LIBS CHOLMOD::CHOLMOD Spectra::Spectra)
-meshsal_add_module(saliency SOURCES src/markov.cpp src/saliency.cpp DEPENDS core PRIVATE_LIBS CHOLMOD::CHOLMOD)
+# the saliency stage uses mean_curvature for its options beyond the paper
+meshsal_add_module(baselines SOURCES src/baselines.cpp DEPENDS core)
+meshsal_add_module(saliency SOURCES src/markov.cpp src/saliency.cpp DEPENDS core baselines PRIVATE_LIBS CHOLMOD::CHOLMOD)
 # The packed graph's weight and product loops (simd.h) vectorise only when sqrt need not set errno
 # and comparisons may become selects; neither changes a value.
 set_source_files_properties(src/markov.cpp src/saliency.cpp PROPERTIES COMPILE_OPTIONS
@@ -42,7 +44,6 @@ set_source_files_properties(src/markov.cpp src/saliency.cpp PROPERTIES COMPILE_O
 meshsal_add_module(smooth SOURCES src/smooth.cpp DEPENDS core PRIVATE_LIBS CHOLMOD::CHOLMOD)
 meshsal_add_module(render SOURCES src/render.cpp src/font5x7.cpp DEPENDS core export PRIVATE_LIBS PNG::PNG)
 meshsal_add_module(eval SOURCES src/metrics.cpp DEPENDS core)
-meshsal_add_module(baselines SOURCES src/baselines.cpp DEPENDS core)
 
 add_library(meshsal INTERFACE)
 add_library(meshsal::meshsal ALIAS meshsal)

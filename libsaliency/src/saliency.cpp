@@ -1,4 +1,6 @@
+#include <meshsal/baselines.h>
 #include <meshsal/error.h>
+#include <meshsal/geometry.h>
 #include <meshsal/log.h>
 #include <meshsal/properties.h>
 #include <meshsal/saliency.h>
@@ -24,6 +26,8 @@ void check_options(const SaliencyOptions& o) {
   if (!(o.weight_tolerance >= 0.0) || o.weight_tolerance >= 1.0)
     throw OptionError("saliency: weight tolerance must be in [0, 1)");
   if (o.min_segment_patches < 1) throw OptionError("saliency: min segment patches must be >= 1");
+  if (!(o.curvature_weight >= 0.0) || !std::isfinite(o.curvature_weight))
+    throw OptionError("saliency: curvature weight must be >= 0");
 }
 
 double squared_distance(const double* a, const double* b, std::size_t dim) {
@@ -387,7 +391,29 @@ SaliencyResult saliency(Mesh& mesh, const SaliencyOptions& o) {
   for (int p = 0; p < n; ++p)
     for (std::size_t k = 0; k < dim; ++k) z[p * dim + k] /= count[p];
 
-  // Background seeds: the patches of the segment with the smallest feature variance (eq. 4).
+  // Beyond the paper: each patch's mean |H|·ρ, for the curvature component and the flattest prior.
+  std::vector<double> patch_curvature;
+  if (o.curvature_weight > 0.0 || o.background == BackgroundPrior::Flattest) {
+    const std::vector<double> h = mean_curvature(mesh);
+    const double rho = 0.015 * mesh_scale(mesh);
+    patch_curvature.assign(static_cast<std::size_t>(n), 0.0);
+    for (auto v : mesh.vertices())
+      if (dense[v.idx()] >= 0) patch_curvature[dense[v.idx()]] += std::abs(h[v.idx()]) * rho;
+    for (int p = 0; p < n; ++p) patch_curvature[p] /= count[p];
+  }
+  if (o.curvature_weight > 0.0) {
+    std::vector<double> extended(static_cast<std::size_t>(n) * (dim + 1));
+    for (int p = 0; p < n; ++p) {
+      std::copy(z.begin() + static_cast<std::ptrdiff_t>(p * dim), z.begin() + static_cast<std::ptrdiff_t>((p + 1) * dim),
+                extended.begin() + static_cast<std::ptrdiff_t>(p * (dim + 1)));
+      extended[p * (dim + 1) + dim] = o.curvature_weight * patch_curvature[p];
+    }
+    z.swap(extended);
+    ++dim;
+  }
+
+  // Background seeds: the patches of the segment with the smallest feature variance (eq. 4), or
+  // (Flattest) the smallest mean patch curvature.
   const std::vector<int> segment_ids = distinct_ids(patch_segment);
   const int ns = static_cast<int>(segment_ids.size());
   r.segments = static_cast<std::size_t>(ns);
@@ -409,6 +435,10 @@ SaliencyResult saliency(Mesh& mesh, const SaliencyOptions& o) {
     log_warning("saliency: no segment has " + std::to_string(min_patches) +
                 " patches; background seeds chosen among segments with " + std::to_string(largest));
     min_patches = largest;
+  }
+  if (o.background == BackgroundPrior::Flattest) {
+    std::fill(seg_var.begin(), seg_var.end(), 0.0);
+    for (int p = 0; p < n; ++p) seg_var[seg_of[p]] += patch_curvature[p];
   }
   int best = -1;
   for (int s = 0; s < ns; ++s) {
@@ -461,6 +491,8 @@ SaliencyResult saliency(Mesh& mesh, const SaliencyOptions& o) {
       .result("unreachable_foreground", static_cast<long long>(r.unreachable_foreground));
   if (o.distance_scale == DistanceScale::Median)  // default records stay byte-identical
     rec.option("distance_scale", "median").result("weight_distance_scale", r.weight_distance_scale);
+  if (o.background == BackgroundPrior::Flattest) rec.option("background", "flattest");
+  if (o.curvature_weight > 0.0) rec.option("curvature_weight", o.curvature_weight);
   store_run_record(mesh, rec);
   std::ostringstream msg;
   msg << "saliency: " << n << " patches, " << r.background_seeds << " background and "

@@ -41,6 +41,12 @@ enum class DistanceScale {
   Median,  ///< d̂ = d / median d over all patch pairs (robust to a few outlying patches)
 };
 
+/// Which segment gives the background seeds.
+enum class BackgroundPrior {
+  Variance,  ///< the smallest feature variance, eq. 4 (the paper; default)
+  Flattest,  ///< the smallest mean |H| (mean curvature, baselines.h) over its patches
+};
+
 struct SaliencyOptions {
   /// σ² of w = exp(−d̂/σ²) on max-normalised distances. The paper's "σ = 10⁻²·2/3" read as σ²
   /// (2/300, the notes' reading) is numerically degenerate on real meshes with these descriptors:
@@ -56,6 +62,13 @@ struct SaliencyOptions {
   MarkovSolver solver = MarkovSolver::Auto;  ///< how the absorbed time is solved
   DistanceScale distance_scale = DistanceScale::Max;  ///< the weights' d̂ = d / this (see above);
                                                       ///< recorded in the RunRecord only if Median
+  /// Options beyond the paper (docs/evaluation.md measures them on the gaze data; recorded in the
+  /// RunRecord only when not the default):
+  BackgroundPrior background = BackgroundPrior::Variance;  ///< how the background seeds are chosen
+  /// > 0 appends one component to every patch descriptor: this weight × the patch's mean of
+  /// |H|·ρ, ρ = 1.5 % of the mesh scale (the default descriptor radius), a scale-invariant
+  /// curvature of the order of the Zernike moduli.
+  double curvature_weight = 0.0;
 };
 
 struct SaliencyResult {
