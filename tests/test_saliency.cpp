@@ -504,6 +504,49 @@ TEST_CASE("the background seeds are the patches of the least-varied segment") {
   CHECK(!run_record(m, "saliency").empty());
 }
 
+TEST_CASE("--background flattest picks the segment of least curvature; --curvature-weight extends the descriptor") {
+  // The same grid, every vertex wavy (z = 0.02·sin·sin, curvature everywhere) except those of
+  // segment 6, an inner block left flat; the descriptors make segment 5 the least varied.
+  const int n = 24;
+  auto z = [](int p) {
+    std::vector<float> d(25, 0.0f);
+    d[0] = static_cast<float>(p % 7) * 0.3f;
+    d[1] = static_cast<float>((p * 5) % 11) * 0.1f;
+    return d;
+  };
+  Mesh m = partitioned_grid(n, 8, 4, z);
+  auto hz = props::find(m, props::zernike).value();
+  auto hs = props::find(m, props::segment).value();
+  std::vector<float> uniform(25, 0.0f);
+  uniform[0] = 0.9f, uniform[1] = 0.5f;
+  for (auto v : m.vertices()) {
+    if (m.property(hs, v) == 5) m.property(hz, v) = uniform;
+    if (m.property(hs, v) != 6) {
+      Vec3& p = m.point(v);
+      p[2] = 0.02 * std::sin(p[0] * 40.0) * std::sin(p[1] * 40.0);
+    }
+  }
+  Mesh variance = m, flattest = m, weighted = m, zero = m;
+  CHECK(saliency(variance).background_segment == 5);  // the paper's rule ignores the geometry
+  SaliencyOptions o;
+  o.background = BackgroundPrior::Flattest;
+  const SaliencyResult rf = saliency(flattest, o);
+  CHECK(rf.background_segment == 6);
+  CHECK(run_record(flattest, "saliency").find("\"background\":\"flattest\"") != std::string::npos);
+  // a curvature component changes the graph (its largest distance) and is recorded; weight 0 is
+  // the paper's descriptor, with the default record
+  SaliencyOptions ow;
+  ow.curvature_weight = 5.0;
+  const SaliencyResult rw = saliency(weighted, ow);
+  const SaliencyResult r0 = saliency(zero);
+  CHECK(rw.max_distance > r0.max_distance);
+  CHECK(run_record(weighted, "saliency").find("\"curvature_weight\":5") != std::string::npos);
+  CHECK(run_record(zero, "saliency") == run_record(variance, "saliency"));
+  CHECK(run_record(zero, "saliency").find("curvature") == std::string::npos);
+  ow.curvature_weight = -1;
+  CHECK_THROWS_AS(saliency(weighted, ow), OptionError);
+}
+
 TEST_CASE("an unreachable patch gets S_b = 1 by the documented rule") {
   // all patches alike except patch 0, whose descriptor is far from every other: its distance to
   // all of them is the largest distance (d̂ = 1 > 2/3), so it has no graph edge at all.
