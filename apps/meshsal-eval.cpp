@@ -26,6 +26,7 @@
 #include <meshsal/saliency.h>
 #include <meshsal/segment.h>
 #include <meshsal/smooth.h>
+#include <meshsal/version.h>
 
 #include <algorithm>
 #include <cmath>
@@ -250,15 +251,34 @@ struct Settings {
   Lee2005Options lee;
   MetricOptions metrics;
   std::string cache;
+  std::string cache_key;  // the describe and segment flags given, and the version (see below)
   std::vector<std::string> only;
   bool diagnose = false;
 };
 
-/// describe + segment, or the cached result of an earlier run.
+/// The cache file's key: FNV-1a of the meshsal version, the describe and segment flags given on
+/// the command line (the rest are the version's defaults) and the input file's size, in hex. A
+/// run with other describe or segment flags, another version or another input gets another file.
+std::string cache_key(const std::string& flags, const std::string& obj) {
+  std::uint64_t h = 1469598103934665603ull;
+  auto mix = [&h](const std::string& t) {
+    for (unsigned char c : t) h = (h ^ c) * 1099511628211ull;
+    h = (h ^ 0xffu) * 1099511628211ull;  // field separator
+  };
+  mix(version());
+  mix(flags);
+  std::error_code ec;
+  mix(std::to_string(fs::file_size(obj, ec)));
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+/// describe + segment, or the cached result of an earlier run with the same key.
 void describe_and_segment(Mesh& mesh, const std::string& obj, const std::string& name, const Settings& s) {
   std::string cached;
   if (!s.cache.empty()) {
-    cached = (fs::path(s.cache) / (name + ".segment.om")).string();
+    cached = (fs::path(s.cache) / (name + "." + cache_key(s.cache_key, obj) + ".segment.om")).string();
     if (fs::exists(cached)) {
       read_mesh(cached, mesh);
       return;
@@ -492,7 +512,8 @@ int main(int argc, char** argv) {
   app.add_option("--json", json, "Dataset mode: also write the table as JSON");
   app.add_option("--cache", s.cache,
                  "Dataset mode, meshsal: keep/reuse each mesh's describe+segment result in this folder "
-                 "(<name>.segment.om; delete it when changing describe or segment flags)");
+                 "(<name>.<key>.segment.om, the key a hash of the version, the describe and segment "
+                 "flags and the input's size)");
   app.add_option("--only", s.only, "Dataset mode: just these meshes (names without .obj, in this order)")
       ->delimiter(',');
   app.add_flag("--diagnose", s.diagnose,
@@ -510,6 +531,13 @@ int main(int argc, char** argv) {
   cli::add_common_options(app, common);
   return cli::run(app, argc, argv, [&] {
     cli::apply_common_options(common);
+    for (const char* group : {"describe", "segment"})
+      for (const CLI::Option* opt : app.get_option_group(group)->get_options()) {
+        if (!opt->count()) continue;
+        s.cache_key += opt->get_name() + "=";
+        for (const std::string& v : opt->results()) s.cache_key += v + ",";
+        s.cache_key += ";";
+      }
     if (!dataset.empty()) {
       if (!map_path.empty() || !gt_path.empty()) throw OptionError("--dataset takes no MAP or GT");
       // Dataset mode shows its per-mesh progress unless --quiet.

@@ -8,10 +8,13 @@
 #      process per mesh, medians of several runs);
 #   2. the scaling series igea 134 K and igea Loop-subdivided once (~0.5 M) and twice (~2 M)
 #      (make_meshes loop), with the growth exponent of each stage (log-log slope);
-#   3. the quality table on ../shared/data/gaze (meshsal-eval --dataset): meshsal (default
-#      options and sigma2 = 0.1), Lee 2005 and |mean curvature|, every metric per mesh and the mean.
+#   3. both Markov passes at 3000 patches (bench_pipeline --markov, median of 9);
+#   4. the quality table on ../shared/data/gaze (meshsal-eval --dataset): meshsal (default options,
+#      the paper's sigma2 = 2/300, and --background flattest), Lee 2005 and |mean curvature|, every
+#      metric per mesh and the mean.
 # --quick: one run per mesh, the scaling series without the 2 M mesh, the quality tables on three
 # gaze meshes: a few minutes. The full report takes ~30-40 minutes on 2 cores.
+# Section 3 (both Markov passes at 3000 patches) is the same in both modes.
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -28,7 +31,7 @@ while [ $# -gt 0 ]; do
     --data) data="$2"; shift ;;
     --build) build="$2"; shift ;;
     --jobs) jobs="$2"; shift ;;
-    -h|--help) sed -n '2,16p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,19p' "$0"; exit 0 ;;
     *) echo "report.sh: unknown argument $1 (see --help)" >&2; exit 64 ;;
   esac
   shift
@@ -40,7 +43,7 @@ else runs_small=5; runs_big=3; sizes="0 1 2"; only=""; fi
 
 echo "report.sh: building in $build (Release)" >&2
 cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release -DMESHSAL_BUILD_TESTS=OFF >/dev/null
-cmake --build "$build" -j"$jobs" --target bench_stages make_meshes meshsal-eval >/dev/null
+cmake --build "$build" -j"$jobs" --target bench_stages bench_pipeline make_meshes meshsal-eval >/dev/null
 bench="$build/benchmarks/bench_stages"
 make_meshes="$build/benchmarks/make_meshes"
 eval_app="$build/apps/meshsal-eval"
@@ -134,8 +137,19 @@ printf '%s\n' "${rows[@]}" | awk -F'|' '
   }' | while IFS= read -r l; do emit "$l"; done
 emit ""
 
-# ---- 3. quality ---------------------------------------------------------------------------------
-emit "## 3. Agreement with human gaze (../shared/data/gaze)"
+# ---- 3. Markov passes ---------------------------------------------------------------------------
+emit "## 3. Both Markov passes at 3000 patches"
+emit ""
+emit "\`bench_pipeline --markov\` on psb_361_vase (3000 patches), median of 9: the descriptor graph, both"
+emit "absorbing-chain passes (seed selection between them included), and the two together. Paper: 0.31 s"
+emit "for its seeds + saliency columns at 15 K vertices; target 0.1 s."
+emit ""
+echo "report.sh: timing the Markov passes" >&2
+while IFS= read -r l; do emit "$l"; done < <("$build/benchmarks/bench_pipeline" "$data/meshes" --markov | awk '/^Markov passes/ { f = 1 } f && /^[|]/')
+emit ""
+
+# ---- 4. quality ---------------------------------------------------------------------------------
+emit "## 4. Agreement with human gaze (../shared/data/gaze)"
 emit ""
 emit "\`meshsal-eval --dataset ../shared/data/gaze --method M $only\` (docs/evaluation.md explains the"
 emit "metrics, the study of sigma2 and which stage loses the signal). LCC area = area-weighted LCC;"
@@ -143,7 +157,7 @@ emit "KLD: lower is better; \"failed\": the map could not be computed (solver er
 emit ""
 summary=()
 cache="$work/cache.$$"   # describe+segment shared by the two meshsal runs of this report only
-for cfg in "meshsal|" "meshsal|--sigma2 0.1" "lee2005|" "curvature|"; do
+for cfg in "meshsal|" "meshsal|--sigma2 0.006667" "meshsal|--background flattest" "lee2005|" "curvature|"; do
   method="${cfg%%|*}"; extra="${cfg#*|}"
   echo "report.sh: scoring $method $extra" >&2
   # shellcheck disable=SC2086
