@@ -1,6 +1,7 @@
-// bench_stages MESH [--runs N] [--sigma2 S] [--label NAME]: one Markdown row with the median wall
-// time of each stage of the whole job (describe, segment, saliency, smooth, total) over N runs on
-// one mesh, the Lee 2005 baseline's time, and the peak resident memory of this process (getrusage
+// bench_stages MESH [--runs N] [--lee-runs L] [--sigma2 S] [--label NAME]: one Markdown row with the
+// median wall time of each stage of the whole job (describe, segment, saliency, smooth, total) over
+// N runs on one mesh, the Lee 2005 baseline's median time over L runs (default N; its cost grows
+// with the square of the vertex count at its fixed relative scales), and the peak resident memory of this process (getrusage
 // ru_maxrss: reading plus the runs, so run one mesh per process, as benchmarks/report.sh does).
 // bench_pipeline runs a fixed list of meshes in one process (its peak is cumulative); this is the
 // per-file form the report's Table 1 and scaling series need.
@@ -30,17 +31,18 @@ using bench::peak_mib;
 
 int main(int argc, char** argv) {
   std::string path, label;
-  int runs = 3;
+  int runs = 3, lee_runs = -1;
   SaliencyOptions so;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--runs" && i + 1 < argc) runs = std::max(1, std::atoi(argv[++i]));
+    else if (a == "--lee-runs" && i + 1 < argc) lee_runs = std::max(1, std::atoi(argv[++i]));
     else if (a == "--sigma2" && i + 1 < argc) so.sigma2 = std::atof(argv[++i]);
     else if (a == "--label" && i + 1 < argc) label = argv[++i];
     else path = a;
   }
   if (path.empty()) {
-    std::fprintf(stderr, "usage: bench_stages MESH [--runs N] [--sigma2 S] [--label NAME]\n");
+    std::fprintf(stderr, "usage: bench_stages MESH [--runs N] [--lee-runs L] [--sigma2 S] [--label NAME]\n");
     return 64;
   }
   if (label.empty()) label = path.substr(path.find_last_of('/') + 1);
@@ -52,6 +54,7 @@ int main(int argc, char** argv) {
     for (int r = 0; r < runs; ++r) {
       const auto times = bench::stage_times(input, so);
       for (int k = 0; k < 5; ++k) t[k].push_back(times[k]);
+      if (r >= (lee_runs < 0 ? runs : lee_runs)) continue;
       Mesh l = input;
       Timer s5;
       lee2005(l);

@@ -92,7 +92,8 @@ emit ""
 # ---- 2. scaling ---------------------------------------------------------------------------------
 emit "## 2. Scaling: igea and its Loop subdivisions"
 emit ""
-emit "Median of $runs_big run(s) each. Growth exponent k of each stage, time ~ n^k: the slope of"
+emit "Median of $runs_big run(s) each (Lee 2005: one run on the subdivided meshes, its cost grows as n²)."
+emit "Growth exponent k of each stage, time ~ n^k: the slope of"
 emit "log time against log vertices between consecutive sizes and fitted over all sizes."
 emit ""
 emit "$header"
@@ -108,7 +109,7 @@ for s in $sizes; do
     fi
   fi
   echo "report.sh: timing $label" >&2
-  row="$("$bench" "$f" --runs $runs_big --label "$label" | grep '^|' || true)"
+  row="$("$bench" "$f" --runs $runs_big --lee-runs $([ "$s" = 0 ] && echo $runs_big || echo 1) --label "$label" | grep '^|' || true)"
   rows+=("$row")
   emit "$row"
 done
