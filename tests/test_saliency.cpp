@@ -363,7 +363,7 @@ TEST_CASE("the packed solve gives the same bits for any thread count") {
   CHECK(runs[0] == runs[2]);
 }
 
-TEST_CASE("an ill-conditioned packed system falls back to CHOLMOD on the same weights") {
+TEST_CASE("an ill-conditioned packed system falls back to a direct solve of the same weights") {
   // The paper's σ² on a blob: weights down to ~1e-30 of the self-loop, absorbed times far beyond
   // 1e6 steps, which the packed conjugate gradients do not attempt.
   std::mt19937 rng(7);

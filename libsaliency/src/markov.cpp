@@ -602,8 +602,9 @@ std::vector<double> absorbed_time(const DenseAffinity& w, const std::vector<int>
     converged = cg.converged;
   }
   if (!converged) {
-    // Ill-conditioned (tiny weights only, e.g. a small σ²): CHOLMOD on the same weights.
-    log_info("absorbed_time: the packed system is ill-conditioned; using CHOLMOD");
+    // Ill-conditioned (tiny weights only, e.g. a small σ²): the edge list's direct solvers on the
+    // same weights (Auto there: dense LLT, CHOLMOD when that loses positivity to rounding).
+    log_info("absorbed_time: the packed system is ill-conditioned; using a direct solver");
     AffinityGraph g;
     g.self_loop.resize(ns);
     for (int i = 0; i < n; ++i) {
@@ -612,7 +613,7 @@ std::vector<double> absorbed_time(const DenseAffinity& w, const std::vector<int>
       for (int j = i + 1; j < n; ++j)
         if (a[j - i] > 0.0f) g.edges.push_back({i, j, a[j - i]});
     }
-    return absorbed_time(g, absorbing, MarkovSolver::Cholesky, nullptr);
+    return absorbed_time(g, absorbing, MarkovSolver::Auto, nullptr);
   }
   for (int i = 0; i < n; ++i) y[i] = std::max(1.0, x[i]);  // y ≥ 1 exactly; rounding can dip
   return y;
