@@ -294,7 +294,9 @@ class PackedProduct {
   /// out = W·x, or (with_diagonal false) the off-diagonal part of W times x
   void operator()(const double* x, double* out, bool with_diagonal = true) {
     const std::size_t ns = static_cast<std::size_t>(n_);
-#pragma omp parallel for schedule(dynamic, 1)
+#pragma omp parallel
+    {
+#pragma omp for schedule(dynamic, 1)
     for (int b = 0; b < kBlocks; ++b) {
       double* y = partial_.data() + static_cast<std::size_t>(b) * ns;
       std::fill(y + start_[b], y + n_, 0.0);
@@ -305,12 +307,13 @@ class PackedProduct {
         y[i] += own;
       }
     }
-#pragma omp parallel for schedule(static)
+#pragma omp for schedule(static)  // after the implicit barrier: every block is done
     for (int i = 0; i < n_; ++i) {
       double s = 0.0;
       for (int b = 0; b < kBlocks && start_[b] <= i; ++b) s += partial_[static_cast<std::size_t>(b) * ns + static_cast<std::size_t>(i)];
       out[i] = s;
     }
+    }  // one parallel region per product: a fork and two barriers
   }
 
  private:
