@@ -19,7 +19,9 @@ function(meshsal_add_test name)
   target_link_libraries(test_${name} PRIVATE meshsal_test_helpers meshsal_test_main Eigen3::Eigen
                                              OpenMP::OpenMP_CXX)
   meshsal_set_warnings(test_${name})
-  catch_discover_tests(test_${name} TEST_PREFIX "${name}: "
+  # --warn NoTests: a ctest entry that matches no test case fails (a ';' in a test name splits it
+  # into two entries that would otherwise both "pass" without running anything).
+  catch_discover_tests(test_${name} TEST_PREFIX "${name}: " EXTRA_ARGS --warn NoTests
                        PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:" LABELS ${name})
 endfunction()
 

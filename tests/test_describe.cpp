@@ -205,7 +205,7 @@ TEST_CASE("large triangles are seen although none of their vertices is within r"
   CHECK(reference[mid.idx() * n] == Approx(1.5 * 208.0 / 64.0 / M_PI).epsilon(1e-5));
 }
 
-TEST_CASE("describe stores the property and a record; bad options are refused") {
+TEST_CASE("describe stores the property and a record, and refuses bad options") {
   Mesh m = icosphere(2);
   const double r = describe(m);
   CHECK(r == Approx(0.015 * mesh_scale(m)));

@@ -504,7 +504,7 @@ TEST_CASE("the background seeds are the patches of the least-varied segment") {
   CHECK(!run_record(m, "saliency").empty());
 }
 
-TEST_CASE("--background flattest picks the segment of least curvature; --curvature-weight extends the descriptor") {
+TEST_CASE("the flattest background prior picks the segment of least curvature, and the curvature weight extends the descriptor") {
   // The same grid, every vertex wavy (z = 0.02·sin·sin, curvature everywhere) except those of
   // segment 6, an inner block left flat; the descriptors make segment 5 the least varied.
   const int n = 24;
