@@ -455,24 +455,29 @@ TEST_CASE("min_max_normalised maps onto [0,1], a constant onto 0") {
   CHECK(min_max_normalised({5, 5}) == std::vector<double>{0, 0});
 }
 
-TEST_CASE("the background seeds are the patches of the least-varied segment") {
-  // 24 x 24 grid: segments of 8 x 8 cells, patches of 4 x 4 cells (4 per segment; the last row and
-  // column of vertices make extra thin segments and patches). Descriptors vary a lot in every segment but one.
-  const int n = 24;
+// 24 x 24 grid: segments of 8 x 8 cells, patches of 4 x 4 cells (4 per segment; the last row and
+// column of vertices make extra thin segments and patches). Descriptors vary a lot in every
+// segment but 5 (an inner block), whose patches all get one descriptor amid the others.
+static Mesh least_varied_grid() {
   auto z = [](int p) {
     std::vector<float> d(25, 0.0f);
     d[0] = static_cast<float>(p % 7) * 0.3f;
     d[1] = static_cast<float>((p * 5) % 11) * 0.1f;
     return d;
   };
-  Mesh m = partitioned_grid(n, 8, 4, z);
-  // make segment 5 (an inner block) uniform: its patches all get one descriptor, amid the others
+  Mesh m = partitioned_grid(24, 8, 4, z);
   auto hz = props::find(m, props::zernike).value();
   auto hs = props::find(m, props::segment).value();
   std::vector<float> uniform(25, 0.0f);
   uniform[0] = 0.9f, uniform[1] = 0.5f;
   for (auto v : m.vertices())
     if (m.property(hs, v) == 5) m.property(hz, v) = uniform;
+  return m;
+}
+
+TEST_CASE("the background seeds are the patches of the least-varied segment") {
+  Mesh m = least_varied_grid();
+  auto hs = props::find(m, props::segment).value();
   const SaliencyResult r = saliency(m);
   CHECK(r.background_segment == 5);
   CHECK(r.unreachable_background == 0);
@@ -507,20 +512,9 @@ TEST_CASE("the background seeds are the patches of the least-varied segment") {
 TEST_CASE("the flattest background prior picks the segment of least curvature, and the curvature weight extends the descriptor") {
   // The same grid, every vertex wavy (z = 0.02·sin·sin, curvature everywhere) except those of
   // segment 6, an inner block left flat; the descriptors make segment 5 the least varied.
-  const int n = 24;
-  auto z = [](int p) {
-    std::vector<float> d(25, 0.0f);
-    d[0] = static_cast<float>(p % 7) * 0.3f;
-    d[1] = static_cast<float>((p * 5) % 11) * 0.1f;
-    return d;
-  };
-  Mesh m = partitioned_grid(n, 8, 4, z);
-  auto hz = props::find(m, props::zernike).value();
+  Mesh m = least_varied_grid();
   auto hs = props::find(m, props::segment).value();
-  std::vector<float> uniform(25, 0.0f);
-  uniform[0] = 0.9f, uniform[1] = 0.5f;
   for (auto v : m.vertices()) {
-    if (m.property(hs, v) == 5) m.property(hz, v) = uniform;
     if (m.property(hs, v) != 6) {
       Vec3& p = m.point(v);
       p[2] = 0.02 * std::sin(p[0] * 40.0) * std::sin(p[1] * 40.0);
