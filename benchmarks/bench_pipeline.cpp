@@ -69,15 +69,16 @@ void bench_markov(const std::string& name, const Mesh& input, const SaliencyOpti
     for (std::size_t k = 0; k < dim; ++k) z[p * dim + k] /= count[p];
     if (seg[p] == ref.background_segment) seeds.push_back(static_cast<int>(p));
   }
-  // absorbing_passes is what the stage runs after the seeds: the graph and both passes. The graph
-  // alone is timed in the form Auto picks for it (packed when at least 1/16 full).
+  // absorbing_passes is what the stage runs after the seeds: the graph and both passes ("graph +
+  // both passes"). The graph alone is timed in the form Auto picks for it (packed when at least
+  // 1/16 full), and "both passes" is the difference of the two.
   std::vector<double> tg, tall, tm;
   std::size_t fg = 0;
   bool packed = false;
   for (int r = 0; r < runs; ++r) {
     SaliencyResult res;
     Timer t1;
-    if (so.solver == MarkovSolver::Auto) {
+    if (so.solver == MarkovSolver::Auto && n <= static_cast<std::size_t>(kMaxPackedPatches)) {
       const DenseAffinity g = dense_patch_graph(z, dim, so, &res);
       packed = (res.edges_kept + n) * 16 >= n * (n + 1) / 2;
     }
