@@ -41,34 +41,17 @@ void bench_mesh(const std::string& name, const Mesh& input, int runs, const Sali
   std::fflush(stdout);
 }
 
-// The saliency stage's parts on a segmented mesh: patch descriptors as the stage computes them,
-// then patch_graph and the two absorbed_time passes, timed separately.
+// The saliency stage's parts on a segmented mesh: patch_setup (patch descriptors and seeds, not
+// timed), then the graph and the two passes.
 void bench_markov(const std::string& name, const Mesh& input, const SaliencyOptions& so, int runs) {
   Mesh m = input;
   describe(m);
   segment(m);
-  Mesh probe = m;
-  const SaliencyResult ref = saliency(probe, so);
-  const auto hz = props::require(m, props::zernike, "bench");
-  const auto hs = props::require(m, props::segment, "bench");
-  const auto hp = props::require(m, props::patch, "bench");
-  const std::size_t n = ref.patch_ids.size(), dim = 25;
-  std::vector<double> z(n * dim, 0.0);
-  std::vector<int> count(n, 0), seg(n, -1);
-  for (auto v : m.vertices()) {
-    const int id = m.property(hp, v);
-    if (id < 0) continue;
-    const std::size_t p = static_cast<std::size_t>(
-        std::lower_bound(ref.patch_ids.begin(), ref.patch_ids.end(), id) - ref.patch_ids.begin());
-    const std::vector<float>& d = m.property(hz, v);
-    for (std::size_t k = 0; k < dim; ++k) z[p * dim + k] += d[k];
-    ++count[p], seg[p] = m.property(hs, v);
-  }
-  std::vector<int> seeds;
-  for (std::size_t p = 0; p < n; ++p) {
-    for (std::size_t k = 0; k < dim; ++k) z[p * dim + k] /= count[p];
-    if (seg[p] == ref.background_segment) seeds.push_back(static_cast<int>(p));
-  }
+  SaliencyResult setup_result;
+  const PatchSetup setup = patch_setup(m, so, setup_result);  // what the stage does first
+  const std::vector<double>& z = setup.descriptors;
+  const std::vector<int>& seeds = setup.background_seeds;
+  const std::size_t n = setup_result.patches, dim = setup.dim;
   // absorbing_passes is what the stage runs after the seeds: the graph and both passes ("graph +
   // both passes"). The graph alone is timed in the form Auto picks for it (packed when at least
   // 1/16 full), and "both passes" is the difference of the two.
@@ -78,9 +61,9 @@ void bench_markov(const std::string& name, const Mesh& input, const SaliencyOpti
   for (int r = 0; r < runs; ++r) {
     SaliencyResult res;
     Timer t1;
-    if (so.solver == MarkovSolver::Auto && n <= static_cast<std::size_t>(kMaxPackedPatches)) {
+    if (so.solver == MarkovSolver::Auto && n <= static_cast<std::size_t>(kMaxDenseNodes)) {
       const DenseAffinity g = dense_patch_graph(z, dim, so, &res);
-      packed = (res.edges_kept + n) * 16 >= n * (n + 1) / 2;
+      packed = dense_enough(n, res.edges_kept);
     }
     if (!packed) patch_graph(z, dim, so, &res);
     tg.push_back(t1.seconds());

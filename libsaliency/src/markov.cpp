@@ -406,11 +406,11 @@ std::vector<double> absorbed_time(const AffinityGraph& g, const std::vector<int>
   if (m > 0) {
     const Eigen::Map<const Eigen::VectorXd> b(rhs.data(), m);
     Eigen::VectorXd x;
-    std::size_t entries = static_cast<std::size_t>(m);
-    for (const WeightedEdge& e : g.edges) entries += e.weight > 0.0 && index[e.i] >= 0;
+    std::size_t pairs = 0;
+    for (const WeightedEdge& e : g.edges) pairs += e.weight > 0.0 && index[e.i] >= 0;
     // Real meshes' descriptor graphs are 60–95 % full: a dense matrix is then both smaller than
     // the sparse one and much faster to multiply.
-    const bool dense_ok = m <= 8000 && entries * 16 >= static_cast<std::size_t>(m) * (m + 1) / 2;
+    const bool dense_ok = dense_enough(static_cast<std::size_t>(m), pairs);
     Eigen::MatrixXd M;  // the dense system, once assembled
     bool solved = false;
     if (solver == MarkovSolver::Auto || solver == MarkovSolver::ConjugateGradient) {
@@ -502,6 +502,10 @@ std::vector<double> absorbed_time(const AffinityGraph& g, const std::vector<int>
     report->nonzeros = nonzeros;
   }
   return y;
+}
+
+bool dense_enough(std::size_t nodes, std::size_t pairs) {
+  return nodes <= static_cast<std::size_t>(kMaxDenseNodes) && (nodes + pairs) * 16 >= nodes * (nodes + 1) / 2;
 }
 
 DenseAffinity::DenseAffinity(int n) : n_(n) {

@@ -307,10 +307,9 @@ std::vector<int> absorbing_passes(const std::vector<double>& z, std::size_t dim,
   DenseAffinity dense;
   AffinityGraph sparse;
   bool packed = false;
-  if (o.solver == MarkovSolver::Auto && n <= kMaxPackedPatches) {
+  if (o.solver == MarkovSolver::Auto && n <= kMaxDenseNodes) {
     dense = dense_patch_graph(z, dim, o, &r);
-    const std::size_t entries = r.edges_kept + static_cast<std::size_t>(n);
-    packed = entries * 16 >= static_cast<std::size_t>(n) * (static_cast<std::size_t>(n) + 1) / 2;
+    packed = dense_enough(static_cast<std::size_t>(n), r.edges_kept);
     if (!packed) dense = DenseAffinity();
   }
   if (!packed) sparse = patch_graph(z, dim, o, &r);
@@ -343,9 +342,9 @@ std::vector<int> absorbing_passes(const std::vector<double>& z, std::size_t dim,
   return foreground_seeds;
 }
 
-SaliencyResult saliency(Mesh& mesh, const SaliencyOptions& o) {
+PatchSetup patch_setup(const Mesh& mesh, const SaliencyOptions& o, SaliencyResult& r) {
   check_options(o);
-  Timer timer;
+  PatchSetup out;
   const auto hz = props::require(mesh, props::zernike, "saliency");
   const auto hs = props::require(mesh, props::segment, "saliency");
   const auto hp = props::require(mesh, props::patch, "saliency");
@@ -353,20 +352,21 @@ SaliencyResult saliency(Mesh& mesh, const SaliencyOptions& o) {
 
   std::vector<int> vertex_patch(nv), vertex_segment(nv);
   for (auto v : mesh.vertices()) vertex_patch[v.idx()] = mesh.property(hp, v), vertex_segment[v.idx()] = mesh.property(hs, v);
-  SaliencyResult r;
   r.patch_ids = distinct_ids(vertex_patch);
   const int n = static_cast<int>(r.patch_ids.size());
   if (n == 0) throw InputError("saliency: no vertex belongs to a patch (meshsal.patch is negative everywhere)");
   r.patches = static_cast<std::size_t>(n);
 
   // Patch descriptors (means in double, summed in vertex order) and each patch's segment.
-  std::size_t dim = 0;
+  std::size_t& dim = out.dim;
   for (auto v : mesh.vertices())
     if (vertex_patch[v.idx()] >= 0) { dim = mesh.property(hz, v).size(); break; }
   if (dim == 0) throw InputError("saliency: meshsal.zernike is empty (run meshsal-describe first)");
-  std::vector<double> z(static_cast<std::size_t>(n) * dim, 0.0);
+  std::vector<double>& z = out.descriptors;
+  z.assign(static_cast<std::size_t>(n) * dim, 0.0);
   std::vector<int> count(static_cast<std::size_t>(n), 0), patch_segment(static_cast<std::size_t>(n), -1);
-  std::vector<int> dense(nv, -1);
+  std::vector<int>& dense = out.vertex_patch;
+  dense.assign(nv, -1);
   for (auto v : mesh.vertices()) {
     const int id = vertex_patch[v.idx()];
     if (id < 0) continue;
@@ -419,16 +419,21 @@ SaliencyResult saliency(Mesh& mesh, const SaliencyOptions& o) {
   r.segments = static_cast<std::size_t>(ns);
   std::vector<int> seg_of(static_cast<std::size_t>(n));
   std::vector<int> seg_patches(static_cast<std::size_t>(ns), 0);
-  std::vector<double> seg_mean(static_cast<std::size_t>(ns) * dim, 0.0), seg_var(static_cast<std::size_t>(ns), 0.0);
-  for (int p = 0; p < n; ++p) {
-    const int s = seg_of[p] = rank_of(segment_ids, patch_segment[p]);
-    ++seg_patches[s];
-    for (std::size_t k = 0; k < dim; ++k) seg_mean[s * dim + k] += z[p * dim + k];
+  // seg_score: Σ over a segment's patches of ‖z_p − z̄‖² (eq. 4) or of the patch curvature;
+  // divided by the patch count below, the segment's variance or mean curvature.
+  std::vector<double> seg_score(static_cast<std::size_t>(ns), 0.0);
+  for (int p = 0; p < n; ++p) ++seg_patches[seg_of[p] = rank_of(segment_ids, patch_segment[p])];
+  if (o.background == BackgroundPrior::Flattest) {
+    for (int p = 0; p < n; ++p) seg_score[seg_of[p]] += patch_curvature[p];
+  } else {
+    std::vector<double> seg_mean(static_cast<std::size_t>(ns) * dim, 0.0);
+    for (int p = 0; p < n; ++p)
+      for (std::size_t k = 0; k < dim; ++k) seg_mean[seg_of[p] * dim + k] += z[p * dim + k];
+    for (int s = 0; s < ns; ++s)
+      for (std::size_t k = 0; k < dim; ++k) seg_mean[s * dim + k] /= seg_patches[s];
+    for (int p = 0; p < n; ++p)
+      seg_score[seg_of[p]] += squared_distance(&z[p * dim], &seg_mean[seg_of[p] * dim], dim);
   }
-  for (int s = 0; s < ns; ++s)
-    for (std::size_t k = 0; k < dim; ++k) seg_mean[s * dim + k] /= seg_patches[s];
-  for (int p = 0; p < n; ++p)
-    seg_var[seg_of[p]] += squared_distance(&z[p * dim], &seg_mean[seg_of[p] * dim], dim);
   const int largest = *std::max_element(seg_patches.begin(), seg_patches.end());
   int min_patches = o.min_segment_patches;
   if (largest < min_patches) {
@@ -436,24 +441,32 @@ SaliencyResult saliency(Mesh& mesh, const SaliencyOptions& o) {
                 " patches; background seeds chosen among segments with " + std::to_string(largest));
     min_patches = largest;
   }
-  if (o.background == BackgroundPrior::Flattest) {
-    std::fill(seg_var.begin(), seg_var.end(), 0.0);
-    for (int p = 0; p < n; ++p) seg_var[seg_of[p]] += patch_curvature[p];
-  }
   int best = -1;
   for (int s = 0; s < ns; ++s) {
     if (seg_patches[s] < min_patches) continue;
-    seg_var[s] /= seg_patches[s];
-    if (best < 0 || seg_var[s] < seg_var[best]) best = s;
+    seg_score[s] /= seg_patches[s];
+    if (best < 0 || seg_score[s] < seg_score[best]) best = s;
   }
   r.background_segment = segment_ids[best];
-  std::vector<int> background_seeds;
+  std::vector<int>& background_seeds = out.background_seeds;
   for (int p = 0; p < n; ++p)
     if (seg_of[p] == best) background_seeds.push_back(p);
   r.background_seeds = background_seeds.size();
 
+  return out;
+}
+
+SaliencyResult saliency(Mesh& mesh, const SaliencyOptions& o) {
+  check_options(o);
+  Timer timer;
+  SaliencyResult r;
+  const PatchSetup setup = patch_setup(mesh, o, r);
+  const std::vector<int>& dense = setup.vertex_patch;
+  const std::vector<int>& background_seeds = setup.background_seeds;
+  const int n = static_cast<int>(r.patches);
+
   // The graph and the two passes.
-  const std::vector<int> foreground_seeds = absorbing_passes(z, dim, background_seeds, o, r);
+  const std::vector<int> foreground_seeds = absorbing_passes(setup.descriptors, setup.dim, background_seeds, o, r);
   if (r.unreachable_background || r.unreachable_foreground)
     log_warning("saliency: " + std::to_string(r.unreachable_background) + " (background pass) and " +
                 std::to_string(r.unreachable_foreground) +

@@ -83,6 +83,12 @@ struct AbsorbedTimeReport {
   std::size_t nonzeros = 0;     ///< non-zeros of the lower triangle of the solved system
 };
 
+/// The rule every Auto path uses to store a symmetric system densely: at most kMaxDenseNodes rows
+/// and non-zeros (the diagonal plus `pairs` off-diagonal pairs) filling at least 1/16 of the
+/// n(n+1)/2 entries of a triangle. Real meshes' descriptor graphs are 60–100 % full.
+constexpr int kMaxDenseNodes = 8000;  ///< a packed float triangle of 8000 rows is 128 MB
+bool dense_enough(std::size_t nodes, std::size_t pairs);
+
 /// Absorbed time y (≥ 1) of every node, as described at the top of this file. Repeated entries of
 /// `absorbing` are ignored. Nodes of a connected component that holds no absorbing node are never
 /// absorbed: their time is +infinity (never NaN); the rest of the system is solved without them.

@@ -96,8 +96,19 @@ struct SaliencyResult {
 /// different lengths or are not finite, or a patch spans two segments.
 SaliencyResult saliency(Mesh& mesh, const SaliencyOptions& options = {});
 
-/// Auto's packed dense form is used up to this many patches (n(n+1)/2 floats: 128 MB at 8000).
-constexpr int kMaxPackedPatches = 8000;
+/// Steps 1–2 as saliency() runs them, without changing the mesh: what the graph and the passes
+/// start from.
+struct PatchSetup {
+  std::vector<double> descriptors;    ///< n × dim, row-major, in dense patch order (patch_ids)
+  std::size_t dim = 0;                ///< the descriptor length (+1 with a curvature weight)
+  std::vector<int> background_seeds;  ///< dense patch indices
+  std::vector<int> vertex_patch;      ///< per mesh vertex: its dense patch index, −1 for none
+};
+
+/// Patch descriptors and background seeds of a mesh carrying `meshsal.zernike`, `.segment` and
+/// `.patch` (the same checks and errors as saliency()). Fills `result`'s patch_ids, patches,
+/// segments, background_segment and background_seeds.
+PatchSetup patch_setup(const Mesh& mesh, const SaliencyOptions& options, SaliencyResult& result);
 
 /// The descriptor-space graph of step 3 over the rows of `descriptors` (n × dim, row-major).
 /// `result` (optional) receives max_distance, neighbour_pairs and edges_kept.
@@ -111,7 +122,7 @@ DenseAffinity dense_patch_graph(const std::vector<double>& descriptors, std::siz
                                 const SaliencyOptions& options, SaliencyResult* result = nullptr);
 
 /// Steps 3–5, what saliency() runs once the seeds are chosen: the graph (packed when Auto and at
-/// least 1/16 full with at most kMaxPackedPatches patches, else patch_graph's edge list solved by
+/// least 1/16 full with at most kMaxDenseNodes patches, i.e. dense_enough (markov.h), else patch_graph's edge list solved by
 /// `options.solver`), the background pass from `background_seeds` and the foreground pass. Fills
 /// `result`'s background, foreground, foreground_seeds, graph counts and unreachable counts;
 /// returns the foreground seeds (dense patch indices).
