@@ -30,7 +30,9 @@ meshsal_add_module(export SOURCES src/colormap.cpp src/export.cpp DEPENDS core)
 meshsal_add_module(describe SOURCES src/describe.cpp DEPENDS core)
 # The descriptor's hot loops are written to vectorise: -O3 lets GCC do it, and without
 # -fno-trapping-math it will not turn float comparisons into selects (values do not change).
-set_source_files_properties(src/describe.cpp PROPERTIES COMPILE_OPTIONS "-O3;-fno-trapping-math")
+# -ffp-contract=off: its loops also have an AVX-512 clone (MESHSAL_WIDE_CLONES, simd.h), which must
+# not fuse multiplies and adds, so that every clone gives the baseline's bits.
+set_source_files_properties(src/describe.cpp PROPERTIES COMPILE_OPTIONS "-O3;-fno-trapping-math;-ffp-contract=off")
 meshsal_add_module(segment SOURCES src/segment.cpp src/segment_graph.cpp src/segment_ncut.cpp
                             src/segment_patches.cpp
                    DEPENDS core PRIVATE_LIBS CHOLMOD::CHOLMOD Spectra::Spectra)

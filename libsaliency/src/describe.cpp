@@ -4,6 +4,7 @@
 #include <meshsal/log.h>
 #include <meshsal/properties.h>
 
+#include "simd.h"
 #include "spatial.h"
 
 #include <Eigen/Dense>
@@ -11,6 +12,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <sstream>
 
@@ -115,23 +117,49 @@ Vec3 tangent_axis(const Mesh& mesh, Mesh::VertexHandle v, const Vec3& n) {
   return a.normalized();
 }
 
-inline float clamp1(float x, float hi) { return x < -1.0f ? -1.0f : (x > hi ? hi : x); }
-
 // Per local vertex (coordinates in units of R): its projection u, v in cell units (cell i's centre
 // at i), its height h along the normal, and a code for face_covers. The cells whose centre lies
 // in a face's projected bounding box are columns lo_u..hi_u, lo_u = max(0, ceil(min u)) and
 // hi_u = min(G - 1, floor(max u)), computed in float as below (clamped to [-1, G] and shifted to
 // >= 0, truncation is floor); both roundings are monotone, so lo_u is the least of the corners'
 // ceil_u and hi_u the greatest of their floor_u. Bits 0-8 of the code hold floor_u + 1, bits 9-17
-// floor_v + 1, bit 18 "within R of the vertex", bit 19 (20) ceil_u <= floor_u (the same in v).
-// Branch-free so that it vectorises; the arithmetic of u, v, h is that of the exact tests.
+// floor_v + 1, bit 18 "within R of the vertex" (and among the `near` vertices), bit 19 (20)
+// ceil_u <= floor_u (the same in v). The arithmetic of u, v, h is that of the exact tests.
+// The hot loops (project_vertices, select_faces, test_one_cell_faces) are written for GCC's
+// vectoriser and compiled for AVX-512, AVX2 and the baseline (MESHSAL_WIDE_CLONES): elementwise
+// float operations only, and no bool-typed values in a loop (they stop it vectorising).
+struct Frame {
+  float cx, cy, cz;            // the vertex, in local units
+  float xs0, xs1, xs2, u_off;  // u = p . xs + u_off
+  float ys0, ys1, ys2, v_off;  // v = p . ys + v_off
+  float ns0, ns1, ns2;         // h = (p - c) . ns
+  int G;
+};
+
+inline float clamp1(float x, float hi) { return x < -1.0f ? -1.0f : (x > hi ? hi : x); }
+
+// The code of a corner at projection (u, v), squared distance d2 from the vertex
+inline std::uint32_t corner_code(int G, float u, float v, float d2, std::uint32_t near) {
+  const float gmax = static_cast<float>(G);
+  const std::uint32_t in = (d2 <= 1.0f ? 1u : 0u) & near;
+  const float cu = clamp1(u, gmax), cv = clamp1(v, gmax);
+  const int ce_u = G + 1 - static_cast<int>(gmax + 1.0f - cu), fl_u = static_cast<int>(cu + 1.0f) - 1;
+  const int ce_v = G + 1 - static_cast<int>(gmax + 1.0f - cv), fl_v = static_cast<int>(cv + 1.0f) - 1;
+  const int lo_u = ce_u > 0 ? ce_u : 0, hi_u = fl_u < G - 1 ? fl_u : G - 1;
+  const int lo_v = ce_v > 0 ? ce_v : 0, hi_v = fl_v < G - 1 ? fl_v : G - 1;
+  const std::uint32_t ok_u = lo_u <= hi_u ? 1u : 0u, ok_v = lo_v <= hi_v ? 1u : 0u;
+  return static_cast<std::uint32_t>(hi_u + 1) | static_cast<std::uint32_t>(hi_v + 1) << 9 | in << 18 |
+         ok_u << 19 | ok_v << 20;
+}
+
+MESHSAL_WIDE_CLONES
 void project_vertices(std::size_t nl, std::size_t n_near, const float* __restrict lx,
-                      const float* __restrict ly, const float* __restrict lz, float cx, float cy,
-                      float cz, float xs0, float xs1, float xs2, float u_off, float ys0, float ys1,
-                      float ys2, float v_off, float ns0, float ns1, float ns2, int G,
+                      const float* __restrict ly, const float* __restrict lz, const Frame& fr,
                       float* __restrict pu, float* __restrict pv, float* __restrict ph,
                       std::uint32_t* __restrict code) {
-  const float gmax = static_cast<float>(G);
+  const float cx = fr.cx, cy = fr.cy, cz = fr.cz, xs0 = fr.xs0, xs1 = fr.xs1, xs2 = fr.xs2, u_off = fr.u_off;
+  const float ys0 = fr.ys0, ys1 = fr.ys1, ys2 = fr.ys2, v_off = fr.v_off, ns0 = fr.ns0, ns1 = fr.ns1, ns2 = fr.ns2;
+  const int G = fr.G;
 #pragma omp simd
   for (std::size_t k = 0; k < nl; ++k) {
     const float x = lx[k], y = ly[k], z = lz[k];
@@ -139,17 +167,8 @@ void project_vertices(std::size_t nl, std::size_t n_near, const float* __restric
     const float u = x * xs0 + y * xs1 + z * xs2 + u_off;
     const float v = x * ys0 + y * ys1 + z * ys2 + v_off;
     pu[k] = u, pv[k] = v, ph[k] = dx * ns0 + dy * ns1 + dz * ns2;
-    const std::uint32_t in = dx * dx + dy * dy + dz * dz <= 1.0f;
-    const float cu = clamp1(u, gmax), cv = clamp1(v, gmax);
-    const int ce_u = G + 1 - static_cast<int>(gmax + 1.0f - cu), fl_u = static_cast<int>(cu + 1.0f) - 1;
-    const int ce_v = G + 1 - static_cast<int>(gmax + 1.0f - cv), fl_v = static_cast<int>(cv + 1.0f) - 1;
-    const int lo_u = ce_u > 0 ? ce_u : 0, hi_u = fl_u < G - 1 ? fl_u : G - 1;
-    const int lo_v = ce_v > 0 ? ce_v : 0, hi_v = fl_v < G - 1 ? fl_v : G - 1;
-    code[k] = static_cast<std::uint32_t>(hi_u + 1) | static_cast<std::uint32_t>(hi_v + 1) << 9 |
-              in << 18 | static_cast<std::uint32_t>(lo_u <= hi_u) << 19 |
-              static_cast<std::uint32_t>(lo_v <= hi_v) << 20;
+    code[k] = corner_code(G, u, v, dx * dx + dy * dy + dz * dz, k < n_near);
   }
-  for (std::size_t k = n_near; k < nl; ++k) code[k] &= ~(1u << 18);  // beyond the reach: never
 }
 
 // A corner's own first (lo) and last (hi) column (shift 0) or row (shift 9), from its code.
@@ -164,20 +183,90 @@ inline int corner_lo(std::uint32_t c, int shift) {
 // has lo_u <= hi_u the range is empty if and only if all corners share one hi_u.
 inline std::uint32_t face_covers(std::uint32_t c0, std::uint32_t c1, std::uint32_t c2) {
   const std::uint32_t d = (c0 ^ c1) | (c1 ^ c2), o = c0 | c1 | c2;
-  const std::uint32_t in_u = ((d & 0x1FFu) != 0) | ((o >> 19) & 1u);
-  const std::uint32_t in_v = ((d & (0x1FFu << 9)) != 0) | ((o >> 20) & 1u);
+  const std::uint32_t in_u = (((d & 0x1FFu) + 0x1FFu) >> 9) | ((o >> 19) & 1u);  // (x + 511) >> 9: x != 0
+  const std::uint32_t in_v = ((((d >> 9) & 0x1FFu) + 0x1FFu) >> 9) | ((o >> 20) & 1u);
   return (o >> 18) & in_u & in_v & 1u;
+}
+
+// The faces (corner ids in structure-of-arrays form) whose projected bounding box holds a cell
+// centre, with a corner within R: flag[f] = 1. Vectorised with gathers of the corners' codes.
+MESHSAL_WIDE_CLONES
+void select_faces(std::size_t nf, const int* __restrict i0, const int* __restrict i1, const int* __restrict i2,
+                  const std::uint32_t* __restrict code, std::uint32_t* __restrict flag) {
+#pragma omp simd
+  for (std::size_t f = 0; f < nf; ++f) flag[f] = face_covers(code[i0[f]], code[i1[f]], code[i2[f]]);
+}
+
+// The covering small faces cov[0..n) (corner ids in structure-of-arrays form, codes, projections
+// and heights from project_vertices): multi[k] = 1 when face cov[k] covers more than one cell
+// centre (the caller rasterises those); otherwise, when its one cell is in the disk and the cell's
+// line meets the face, cell[k] is that cell and t[k] the height, and cell[k] = nc (a scratch
+// cell) when not. The arithmetic of the one-by-one rasterisation with ilo = i0 and j = j0. Written
+// for GCC's vectoriser: no bool-typed values, and one table lookup for the cell (cell_lut, row j
+// column i at j (G + 1) + i), not the three row tables.
+MESHSAL_WIDE_CLONES
+void test_one_cell_faces(std::size_t n, const int* __restrict cov, const int* __restrict v0,
+                         const int* __restrict v1, const int* __restrict v2, const std::uint32_t* __restrict code,
+                         const float* __restrict pu, const float* __restrict pv, const float* __restrict ph,
+                         const int* __restrict cell_lut, int G, int nc, float tol, int* __restrict cell,
+                         float* __restrict t, std::uint32_t* __restrict multi) {
+#pragma omp simd
+  for (std::size_t k = 0; k < n; ++k) {
+    const int f = cov[k], a = v0[f], b = v1[f], c = v2[f];
+    const std::uint32_t c0 = code[a], c1 = code[b], c2 = code[c];
+    const int i0 = std::min(std::min(corner_lo(c0, 0), corner_lo(c1, 0)), corner_lo(c2, 0));
+    const int i1 = std::max(std::max(corner_hi(c0, 0), corner_hi(c1, 0)), corner_hi(c2, 0));
+    const int j0 = std::min(std::min(corner_lo(c0, 9), corner_lo(c1, 9)), corner_lo(c2, 9));
+    const int j1 = std::max(std::max(corner_hi(c0, 9), corner_hi(c1, 9)), corner_hi(c2, 9));
+    const std::uint32_t one = (i0 == i1 ? 1u : 0u) & (j0 == j1 ? 1u : 0u);
+    const int cn = cell_lut[j0 * (G + 1) + i0];  // -1: not a disk cell (row and column G: none)
+    const float x0 = pu[a], x1 = pu[b], x2 = pu[c], y0 = pv[a], y1 = pv[b], y2 = pv[c];
+    const float qx = static_cast<float>(i0), qy = static_cast<float>(j0);
+    const float area2 = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0);
+    const float inv_area2 = 1.0f / area2;
+    const float w0 = ((x1 - qx) * (y2 - qy) - (x2 - qx) * (y1 - qy)) * inv_area2;
+    const float w1 = ((x2 - qx) * (y0 - qy) - (x0 - qx) * (y2 - qy)) * inv_area2;
+    const float w2 = 1.0f - w0 - w1;
+    t[k] = w0 * ph[a] + w1 * ph[b] + w2 * ph[c];
+    const std::uint32_t hit = (std::abs(area2) > 1e-10f ? 1u : 0u) & (w0 < -tol ? 0u : 1u) &
+                              (w1 < -tol ? 0u : 1u) & (w2 < -tol ? 0u : 1u);
+    cell[k] = (one & hit) != 0 && cn >= 0 ? cn : nc;
+    multi[k] = one ^ 1u;
+  }
+}
+
+// The moments: res = w h for the column-major rows x cols weights w, summed as Eigen's
+// column-major matrix-vector product sums without FMA (so the results are its bits): columns in
+// blocks (16 when there are 128 or more columns and the rows take < 32000 bytes), each block's
+// products summed in column order from zero, then added to the result. Vectorised across rows.
+MESHSAL_WIDE_CLONES
+void moments_product(int rows, int cols, const double* __restrict w, const double* __restrict h,
+                     double* __restrict acc, double* __restrict res) {
+  const int block = cols < 128 ? cols : (rows * static_cast<int>(sizeof(double)) < 32000 ? 16 : 4);
+  for (int i = 0; i < rows; ++i) res[i] = 0.0;
+  for (int j0 = 0; j0 < cols; j0 += block) {
+    const int j1 = std::min(j0 + block, cols);
+    for (int i = 0; i < rows; ++i) acc[i] = 0.0;
+    for (int j = j0; j < j1; ++j) {
+      const double* __restrict col = w + static_cast<std::size_t>(j) * rows;
+      const double hj = h[j];
+#pragma omp simd
+      for (int i = 0; i < rows; ++i) acc[i] = col[i] * hj + acc[i];
+    }
+#pragma omp simd
+    for (int i = 0; i < rows; ++i) res[i] += acc[i];
+  }
 }
 
 // Per-thread scratch: stamps (the grid cell being processed) mark gathered vertices and faces.
 struct Workspace {
   std::vector<int> vstamp, fstamp, local;
   std::vector<float> best_abs, height;
-  std::vector<double> height_d;
+  std::vector<double> height_d, acc;
   Eigen::VectorXd z;
   Workspace(std::size_t nv, std::size_t nf, int cells, int moments)
       : vstamp(nv, -1), fstamp(nf, -1), local(nv), best_abs(cells + 1), height(cells + 1), height_d(cells),
-        z(2 * moments) {}
+        acc(2 * moments), z(2 * moments) {}
 };
 
 }  // namespace
@@ -211,6 +300,10 @@ std::vector<float> zernike_descriptors(const Mesh& mesh, const DescribeOptions& 
     row_first[j] = std::min(row_first[j], i), row_last[j] = std::max(row_last[j], i);
     row_cell[j] = c;
   }
+
+  std::vector<int> cell_lut(static_cast<std::size_t>(G + 1) * (G + 1), -1);  // (j, i) -> disk cell
+  for (int c = 0; c < nc; ++c)
+    cell_lut[static_cast<std::size_t>(basis.cell_index[c] / G) * (G + 1) + basis.cell_index[c] % G] = c;
 
   std::vector<Vec3> pts(nv);
   for (auto v : mesh.vertices()) pts[v.idx()] = mesh.point(v);
@@ -252,22 +345,48 @@ std::vector<float> zernike_descriptors(const Mesh& mesh, const DescribeOptions& 
   std::vector<int> rank(nv), face_rank(nf, -1), g_tris(3 * nf), g_vf_start(nv + 1, 0), g_vf(vf.size());
   std::vector<Vec3> g_pts(nv);
   {
-    int next = 0;
-    for (std::size_t k = 0; k < nv; ++k) rank[order[k]] = static_cast<int>(k), g_pts[k] = pts[order[k]];
-    for (std::size_t k = 0; k < nv; ++k) {
+    // In parallel: a face is first met from its corner of least rank, in that vertex's list, so
+    // it is numbered after the faces that vertex meets first, and after all faces of the vertices
+    // before it: the numbers of the sequential walk.
+    const std::ptrdiff_t n_v = static_cast<std::ptrdiff_t>(nv), n_f = static_cast<std::ptrdiff_t>(nf);
+    std::vector<int> first(nf), start(nv + 1, 0);
+    auto met_before = [&](int u, int j) {  // face vf[j] is in u's list before j (a repeated corner)
+      for (int i = vf_start[u]; i < j; ++i)
+        if (vf[i] == vf[j]) return true;
+      return false;
+    };
+#pragma omp parallel for schedule(static)
+    for (std::ptrdiff_t k = 0; k < n_v; ++k) rank[order[k]] = static_cast<int>(k), g_pts[k] = pts[order[k]];
+#pragma omp parallel for schedule(static)
+    for (std::ptrdiff_t f = 0; f < n_f; ++f)
+      first[f] = std::min({rank[tris[3 * f]], rank[tris[3 * f + 1]], rank[tris[3 * f + 2]]});
+#pragma omp parallel for schedule(static)
+    for (std::ptrdiff_t k = 0; k < n_v; ++k) {
       const int u = order[k];
-      g_vf_start[k + 1] = g_vf_start[k] + (vf_start[u + 1] - vf_start[u]);
-      for (int j = vf_start[u]; j < vf_start[u + 1]; ++j) {
-        const int f = vf[j];
-        if (face_rank[f] < 0) {
-          face_rank[f] = next++;
-          for (int a = 0; a < 3; ++a) g_tris[3 * face_rank[f] + a] = rank[tris[3 * f + a]];
-        }
-        g_vf[g_vf_start[k] + (j - vf_start[u])] = face_rank[f];
-      }
+      int own = 0;
+      for (int j = vf_start[u]; j < vf_start[u + 1]; ++j) own += first[vf[j]] == k && !met_before(u, j);
+      start[k + 1] = own;
+      g_vf_start[k + 1] = vf_start[u + 1] - vf_start[u];
     }
+    for (std::size_t k = 0; k < nv; ++k) start[k + 1] += start[k], g_vf_start[k + 1] += g_vf_start[k];
+#pragma omp parallel for schedule(static)
+    for (std::ptrdiff_t k = 0; k < n_v; ++k) {
+      const int u = order[k];
+      int next = start[k];
+      for (int j = vf_start[u]; j < vf_start[u + 1]; ++j)
+        if (first[vf[j]] == k && face_rank[vf[j]] < 0) face_rank[vf[j]] = next++;
+    }
+    int next = start[nv];
     for (std::size_t f = 0; f < nf; ++f)  // faces without a vertex cannot be met; keep them apart
       if (face_rank[f] < 0) face_rank[f] = next++;
+#pragma omp parallel for schedule(static)
+    for (std::ptrdiff_t f = 0; f < n_f; ++f)
+      for (int a = 0; a < 3; ++a) g_tris[3 * face_rank[f] + a] = rank[tris[3 * f + a]];
+#pragma omp parallel for schedule(static)
+    for (std::ptrdiff_t k = 0; k < n_v; ++k) {
+      const int u = order[k];
+      for (int j = vf_start[u]; j < vf_start[u + 1]; ++j) g_vf[g_vf_start[k] + (j - vf_start[u])] = face_rank[vf[j]];
+    }
     std::vector<int>().swap(vf), std::vector<int>().swap(vf_start);
   }
 
@@ -284,8 +403,10 @@ std::vector<float> zernike_descriptors(const Mesh& mesh, const DescribeOptions& 
     std::vector<unsigned char> inball;
     std::vector<float> pu, pv, ph;
     std::vector<std::uint32_t> code;
-    std::vector<int> covering, multi, single_cell;
-    std::vector<float> single[9];  // x0 x1 x2 y0 y1 y2 h0 h1 h2 of the one-cell faces
+    std::vector<int> covering, multi, single_cell, hit_list;
+    std::vector<float> single_t;     // the heights the one-cell faces give
+    std::vector<int> corner_id[3];   // the small faces' corners, corner by corner
+    std::vector<std::uint32_t> face_flag;
 #pragma omp for schedule(dynamic, 16)
     for (std::ptrdiff_t cell_id = 0; cell_id < static_cast<std::ptrdiff_t>(n_cells); ++cell_id) {
       const int begin = grid.cell_begin(cell_id), end = grid.cell_begin(cell_id + 1);
@@ -352,8 +473,13 @@ std::vector<float> zernike_descriptors(const Mesh& mesh, const DescribeOptions& 
         const Vec3 d = (g_pts[local_vertices[k]] - centre) * inv_r;
         lx[k] = static_cast<float>(d[0]), ly[k] = static_cast<float>(d[1]), lz[k] = static_cast<float>(d[2]);
       }
-      covering.resize(nlf), multi.resize(nlf), single_cell.resize(nlf);
-      for (auto& a : single) a.resize(nlf);
+      covering.resize(nlf), multi.resize(nlf), single_cell.resize(nlf), hit_list.resize(nlf);
+      // the small faces' corner ids, corner by corner, for select_faces
+      for (auto& a : corner_id) a.resize(first_large);
+      face_flag.resize(first_large);
+      for (std::size_t f = 0; f < first_large; ++f)
+        for (int a = 0; a < 3; ++a) corner_id[a][f] = local_faces[3 * f + a];
+      single_t.resize(nlf);
       pu.resize(nl), pv.resize(nl), ph.resize(nl), code.resize(nl);
 
       for (int m_idx = begin; m_idx < end; ++m_idx) {
@@ -399,22 +525,24 @@ std::vector<float> zernike_descriptors(const Mesh& mesh, const DescribeOptions& 
           const float v_off = u0 - (cx * ys0 + cy * ys1 + cz * ys2);
           // first pass, vectorised, over the local vertices (about half as many as faces): the
           // projection (u, v) and height h of each, and a code for the face test below
-          project_vertices(nl, n_near, lx.data(), ly.data(), lz.data(), cx, cy, cz, xs0, xs1, xs2,
-                           u_off, ys0, ys1, ys2, v_off, ns0, ns1, ns2, G, pu.data(), pv.data(),
-                           ph.data(), code.data());
+          const Frame fr{cx, cy, cz, xs0, xs1, xs2, u_off, ys0, ys1, ys2, v_off, ns0, ns1, ns2, G};
+          project_vertices(nl, n_near, lx.data(), ly.data(), lz.data(), fr, pu.data(), pv.data(), ph.data(),
+                           code.data());
           // the few candidate faces whose projected bounding box contains a cell centre,
           // gathered without a branch a face
-          std::size_t n_cover = 0;
+          std::size_t n_cover = 0, n_small = 0;
           {
-            const std::uint32_t* __restrict cd = code.data();
-            const int* __restrict lf = local_faces.data();
+            select_faces(first_large, corner_id[0].data(), corner_id[1].data(), corner_id[2].data(), code.data(),
+                         face_flag.data());
             int* __restrict cov = covering.data();
-            for (std::size_t f = 0; f < first_large; ++f) {
-              const std::uint32_t c0 = cd[lf[3 * f]], c1 = cd[lf[3 * f + 1]], c2 = cd[lf[3 * f + 2]];
+            const std::uint32_t* __restrict flag = face_flag.data();
+            std::size_t f = 0;
+            for (; f < first_large; ++f) {  // without a branch a face
               cov[n_cover] = static_cast<int>(f);
-              n_cover += face_covers(c0, c1, c2);
+              n_cover += flag[f];
             }
-            for (std::size_t f = first_large; f < nlf; ++f) cov[n_cover++] = static_cast<int>(f);
+            n_small = n_cover;
+            for (f = first_large; f < nlf; ++f) cov[n_cover++] = static_cast<int>(f);
           }
           float* __restrict best_abs = ws.best_abs.data();
           float* __restrict height = ws.height.data();
@@ -442,56 +570,36 @@ std::vector<float> zernike_descriptors(const Mesh& mesh, const DescribeOptions& 
           };
           // Most faces (all but a few at a million vertices) cover one cell centre: they are
           // tested together, vectorised; the others (and the large faces) one by one below.
-          std::size_t n_single = 0, n_multi = 0;
+          std::size_t n_multi = 0;
           {
-            float* __restrict sx0 = single[0].data(); float* __restrict sx1 = single[1].data();
-            float* __restrict sx2 = single[2].data(); float* __restrict sy0 = single[3].data();
-            float* __restrict sy1 = single[4].data(); float* __restrict sy2 = single[5].data();
-            float* __restrict sh0 = single[6].data(); float* __restrict sh1 = single[7].data();
-            float* __restrict sh2 = single[8].data();
             int* __restrict scell = single_cell.data();
-            int* __restrict mul = multi.data();
-            for (std::size_t k = 0; k < n_cover; ++k) {
-              const std::size_t f = static_cast<std::size_t>(covering[k]);
-              const int* t = &local_faces[3 * f];
-              int i0, i1, j0, j1;
-              face_cells(t, i0, i1, j0, j1);
-              const bool one = (i0 == i1) & (j0 == j1) & (f < first_large);
-              const bool in_disk = (i0 >= row_first[j0]) & (i0 <= row_last[j0]);  // row G: empty
-              const std::size_t o = n_single;
-              sx0[o] = pu[t[0]], sx1[o] = pu[t[1]], sx2[o] = pu[t[2]];
-              sy0[o] = pv[t[0]], sy1[o] = pv[t[1]], sy2[o] = pv[t[2]];
-              sh0[o] = ph[t[0]], sh1[o] = ph[t[1]], sh2[o] = ph[t[2]];
-              scell[o] = i0 | j0 << 16;
-              n_single += one & in_disk;
-              mul[n_multi] = static_cast<int>(f);
-              n_multi += !one;
+            float* __restrict st = single_t.data();
+            std::uint32_t* __restrict smulti = face_flag.data();  // the flags are used up: reused
+            test_one_cell_faces(n_small, covering.data(), corner_id[0].data(), corner_id[1].data(),
+                                corner_id[2].data(), cd, pu.data(), pv.data(), ph.data(), cell_lut.data(), G,
+                                nc, tol, scell, st, smulti);
+            // the hits (about half): updating the scratch cell for the others would chain every
+            // iteration to the last through memory
+            int* __restrict hits = hit_list.data();
+            std::size_t n_hit = 0;
+            for (std::size_t k = 0; k < n_small; ++k) {
+              hits[n_hit] = static_cast<int>(k);
+              n_hit += scell[k] != nc;
             }
-            // each one-cell face's line test (the arithmetic of the general case below with
-            // ilo = i0, j = j0): the height it gives, or NaN when it is not hit
-            const float nan = std::numeric_limits<float>::quiet_NaN();
-#pragma omp simd
-            for (std::size_t o = 0; o < n_single; ++o) {
-              const float x0 = sx0[o], x1 = sx1[o], x2 = sx2[o], y0 = sy0[o], y1 = sy1[o], y2 = sy2[o];
-              const float qx = static_cast<float>(scell[o] & 0xFFFF), qy = static_cast<float>(scell[o] >> 16);
-              const float area2 = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0);
-              const float inv_area2 = 1.0f / area2;
-              const float w0 = ((x1 - qx) * (y2 - qy) - (x2 - qx) * (y1 - qy)) * inv_area2;
-              const float w1 = ((x2 - qx) * (y0 - qy) - (x0 - qx) * (y2 - qy)) * inv_area2;
-              const float w2 = 1.0f - w0 - w1;
-              const float t_hit = w0 * sh0[o] + w1 * sh1[o] + w2 * sh2[o];
-              const bool hit = (std::abs(area2) > 1e-10f) & !((w0 < -tol) | (w1 < -tol) | (w2 < -tol));
-              sx0[o] = hit ? t_hit : nan;
-            }
-            for (std::size_t o = 0; o < n_single; ++o) {
-              const int i = scell[o] & 0xFFFF, j = scell[o] >> 16;
-              const int cell = row_cell[j] + (i - row_first[j]);
-              const float t_hit = sx0[o], abs_t = std::abs(t_hit);  // NaN: no update
+            for (std::size_t e = 0; e < n_hit; ++e) {
+              const int k = hits[e], cell = scell[k];
+              const float t_hit = st[k], abs_t = std::abs(t_hit);
               const float b = best_abs[cell], h = height[cell];
               const bool better = (abs_t < b) | ((abs_t == b) & (t_hit > h));
               best_abs[cell] = better ? abs_t : b;
               height[cell] = better ? t_hit : h;
             }
+            int* __restrict mul = multi.data();
+            for (std::size_t k = 0; k < n_small; ++k) {
+              mul[n_multi] = covering[k];
+              n_multi += smulti[k];
+            }
+            for (std::size_t k = n_small; k < n_cover; ++k) mul[n_multi++] = covering[k];
           }
           for (std::size_t k = 0; k < n_multi; ++k) {
             const std::size_t f = static_cast<std::size_t>(multi[k]);
@@ -542,7 +650,7 @@ std::vector<float> zernike_descriptors(const Mesh& mesh, const DescribeOptions& 
           ws.height_d[cell] = ws.best_abs[cell] == std::numeric_limits<float>::infinity()
                                   ? no_hit
                                   : static_cast<double>(ws.height[cell]);
-        ws.z.noalias() = weights * Eigen::Map<const Eigen::VectorXd>(ws.height_d.data(), nc);
+        moments_product(2 * nm, nc, weights.data(), ws.height_d.data(), ws.acc.data(), ws.z.data());
         for (int m = 0; m < nm; ++m) dst[m] = static_cast<float>(std::hypot(ws.z[m], ws.z[nm + m]));
       }
       progress.advance(static_cast<std::size_t>(end - begin));
@@ -557,9 +665,12 @@ double describe(Mesh& mesh, const DescribeOptions& opt) {
   const std::vector<float> d = zernike_descriptors(mesh, opt, &r);
   const int nm = zernike_count(opt.order);
   auto h = props::get_or_add(mesh, props::zernike);
-  for (auto v : mesh.vertices())
-    mesh.property(h, v).assign(d.begin() + static_cast<std::ptrdiff_t>(v.idx()) * nm,
-                               d.begin() + static_cast<std::ptrdiff_t>(v.idx() + 1) * nm);
+  const std::ptrdiff_t nv = static_cast<std::ptrdiff_t>(mesh.n_vertices());
+  // one small vector a vertex (the property's type): at a million vertices the allocations take
+  // ~1 s on one thread; each vertex's own element, so threads do not share any
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t i = 0; i < nv; ++i)
+    mesh.property(h, Mesh::VertexHandle(static_cast<int>(i))).assign(d.begin() + i * nm, d.begin() + (i + 1) * nm);
   RunRecord rec("describe");
   rec.option("radius", opt.radius)
       .option("absolute_radius", opt.absolute_radius)

@@ -9,3 +9,14 @@
 #else
 #define MESHSAL_AVX2_CLONES
 #endif
+
+// MESHSAL_WIDE_CLONES: the same with an AVX-512 clone too (x86-64-v4: AVX-512 F/BW/CD/DQ/VL, which
+// brings FMA): a file using it must be compiled with -ffp-contract=off, so that no clone fuses a
+// multiply and an add and every clone rounds as the baseline does. -DMESHSAL_NO_WIDE_CLONES builds
+// the baseline alone (to check that the clones give its bits).
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__) && \
+    !defined(MESHSAL_NO_WIDE_CLONES)
+#define MESHSAL_WIDE_CLONES __attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
+#else
+#define MESHSAL_WIDE_CLONES
+#endif
