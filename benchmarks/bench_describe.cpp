@@ -1,8 +1,9 @@
 // bench_describe [MESHES_DIR] [--runs N] [--big-runs M] [--no-big]: wall and CPU seconds of the
-// describe stage (median of N runs, of M = 3 for the 1.2 M-vertex mesh; each run in a fresh
-// process, so that it allocates what a `meshsal-describe` run allocates) and peak memory, on psb_361_vase (15 K),
-// psb_281_armadillo (25 K), igea (134 K) and igea subdivided twice with √3 (1.21 M). Each mesh runs
-// in its own child process so that its peak resident size is its own.
+// describe stage, descriptors stored in meshsal.zernike as the stage does (median of N runs, of
+// M = 3 for the 1.2 M-vertex mesh; each run in a fresh forked process, so that it allocates what a
+// `meshsal-describe` run allocates), and peak memory, on psb_361_vase (15 K), psb_281_armadillo
+// (25 K), igea (134 K) and igea subdivided twice with √3 (1.21 M). Each mesh is read in its own
+// child process so that its peak resident size is its own.
 #include "bench_common.h"
 
 #include <meshsal/describe.h>
