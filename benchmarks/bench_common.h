@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <exception>
@@ -57,24 +58,47 @@ inline Mesh subdivided(Mesh mesh, int steps) {
 }
 
 /// Runs `work` in a child process and waits for it, so that the child's peak resident size
-/// (getrusage) is its own; an exception in the child is printed as "<label>: <what>" on stderr.
-template <class F>
-void in_child(const char* label, F&& work) {
+/// (getrusage) is its own, and returns the N values `work` returns (through a pipe); an exception
+/// in the child is printed as "<label>: <what>" on stderr and gives N values of -1.
+template <std::size_t N, class F>
+std::array<double, N> in_child_values(const char* label, F&& work) {
+  std::array<double, N> values;
+  values.fill(-1);
+  constexpr std::size_t bytes = N * sizeof(double);
+  int fd[2];
+  if (pipe(fd) != 0) return values;
   std::fflush(stdout);
   const pid_t pid = fork();
   if (pid == 0) {
+    close(fd[0]);
+    std::array<double, N> got;
+    got.fill(-1);
     int code = 0;
     try {
-      work();
+      got = work();
     } catch (const std::exception& e) {
       std::fprintf(stderr, "%s: %s\n", label, e.what());
       code = 1;
     }
     std::fflush(stdout);
+    if (bytes > 0 && write(fd[1], got.data(), bytes) != static_cast<ssize_t>(bytes)) code = 1;
     _exit(code);
   }
+  close(fd[1]);
+  if (pid > 0 && bytes > 0 && read(fd[0], values.data(), bytes) != static_cast<ssize_t>(bytes)) values.fill(-1);
+  close(fd[0]);
   int status = 0;
-  waitpid(pid, &status, 0);
+  if (pid > 0) waitpid(pid, &status, 0);
+  return values;
+}
+
+/// in_child_values for work that returns nothing (it prints its own results).
+template <class F>
+void in_child(const char* label, F&& work) {
+  in_child_values<0>(label, [&] {
+    work();
+    return std::array<double, 0>{};
+  });
 }
 
 }  // namespace meshsal::bench

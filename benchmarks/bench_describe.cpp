@@ -19,36 +19,6 @@
 using namespace meshsal;
 
 namespace {
-// One run of the stage in a process of its own (forked with the mesh in memory), as a fresh
-// `meshsal-describe` would run it: the descriptor property and every buffer allocated anew.
-// Returns wall s, CPU s, peak MiB (negative on failure).
-std::array<double, 3> fresh_run(Mesh& mesh) {
-  std::array<double, 3> r{-1, -1, -1};
-  int fd[2];
-  if (pipe(fd) != 0) return r;
-  std::fflush(stdout);
-  const pid_t pid = fork();
-  if (pid == 0) {
-    close(fd[0]);
-    std::array<double, 3> m{-1, -1, -1};
-    try {
-      const double w0 = bench::now(), c0 = bench::cpu_seconds();
-      describe(mesh, DescribeOptions());  // the stage: descriptors into meshsal.zernike
-      m = {bench::now() - w0, bench::cpu_seconds() - c0, bench::peak_mib()};
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "bench_describe: %s\n", e.what());
-    }
-    const ssize_t n = write(fd[1], m.data(), sizeof m);
-    _exit(n == static_cast<ssize_t>(sizeof m) ? 0 : 1);
-  }
-  close(fd[1]);
-  if (pid > 0 && read(fd[0], r.data(), sizeof r) != static_cast<ssize_t>(sizeof r)) r = {-1, -1, -1};
-  close(fd[0]);
-  int status = 0;
-  if (pid > 0) waitpid(pid, &status, 0);
-  return r;
-}
-
 void run(const std::string& label, const std::string& path, int subdivisions, int runs) {
   bench::in_child("bench_describe", [&] {
     Mesh mesh;
@@ -56,7 +26,13 @@ void run(const std::string& label, const std::string& path, int subdivisions, in
     if (subdivisions) mesh = bench::subdivided(mesh, subdivisions);
     std::vector<double> wall, cpu, peak;
     for (int i = 0; i < runs; ++i) {
-      const auto m = fresh_run(mesh);
+      // one run in a process of its own (forked with the mesh in memory), as a fresh
+      // `meshsal-describe` runs it: the property and every buffer allocated anew
+      const auto m = bench::in_child_values<3>("bench_describe", [&] {
+        const double w0 = bench::now(), c0 = bench::cpu_seconds();
+        describe(mesh, DescribeOptions());  // the stage: descriptors into meshsal.zernike
+        return std::array<double, 3>{bench::now() - w0, bench::cpu_seconds() - c0, bench::peak_mib()};
+      });
       if (m[0] < 0) throw std::runtime_error("a run failed");
       wall.push_back(m[0]), cpu.push_back(m[1]), peak.push_back(m[2]);
     }

@@ -457,8 +457,7 @@ PatchSetup patch_setup(const Mesh& mesh, const SaliencyOptions& o, SaliencyResul
 }
 
 SaliencyResult saliency(Mesh& mesh, const SaliencyOptions& o) {
-  check_options(o);
-  Timer timer;
+  Timer timer;  // (patch_setup checks the options)
   SaliencyResult r;
   const PatchSetup setup = patch_setup(mesh, o, r);
   const std::vector<int>& dense = setup.vertex_patch;

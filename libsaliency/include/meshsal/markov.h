@@ -105,7 +105,8 @@ std::vector<double> absorbed_time(const AffinityGraph& graph, const std::vector<
 /// (the weights themselves are the double ones rounded to float: 6e-8 relative, below what the
 /// single-precision descriptors they come from determine). Systems too ill-conditioned for that
 /// (a node slower than 1e6 steps, or no convergence in 200 iterations) are solved as an edge list
-/// of the same weights by MarkovSolver::Auto (dense Cholesky, CHOLMOD if that loses positivity). Deterministic for any thread count: the products sum in fixed blocks.
+/// of the same weights by MarkovSolver::Auto (dense Cholesky, CHOLMOD if that loses positivity).
+/// Deterministic for any thread count: the products sum in fixed blocks.
 std::vector<double> absorbed_time(const DenseAffinity& graph, const std::vector<int>& absorbing,
                                   AbsorbedTimeReport* report = nullptr);
 

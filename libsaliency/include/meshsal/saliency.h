@@ -121,11 +121,11 @@ AffinityGraph patch_graph(const std::vector<double>& descriptors, std::size_t di
 DenseAffinity dense_patch_graph(const std::vector<double>& descriptors, std::size_t dim,
                                 const SaliencyOptions& options, SaliencyResult* result = nullptr);
 
-/// Steps 3–5, what saliency() runs once the seeds are chosen: the graph (packed when Auto and at
-/// least 1/16 full with at most kMaxDenseNodes patches, i.e. dense_enough (markov.h), else patch_graph's edge list solved by
-/// `options.solver`), the background pass from `background_seeds` and the foreground pass. Fills
-/// `result`'s background, foreground, foreground_seeds, graph counts and unreachable counts;
-/// returns the foreground seeds (dense patch indices).
+/// Steps 3–5, what saliency() runs once the seeds are chosen: the graph (packed when Auto and
+/// dense_enough (markov.h): at most kMaxDenseNodes patches, at least 1/16 full; else patch_graph's
+/// edge list solved by `options.solver`), the background pass from `background_seeds` and the
+/// foreground pass. Fills `result`'s background, foreground, foreground_seeds, graph counts and
+/// unreachable counts; returns the foreground seeds (dense patch indices).
 std::vector<int> absorbing_passes(const std::vector<double>& descriptors, std::size_t dim,
                                   const std::vector<int>& background_seeds, const SaliencyOptions& options,
                                   SaliencyResult& result);
