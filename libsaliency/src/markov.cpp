@@ -2,6 +2,7 @@
 #include <meshsal/log.h>
 #include <meshsal/markov.h>
 
+#include "cholmod_messages.h"
 #include "simd.h"
 
 #include <Eigen/CholmodSupport>
@@ -487,6 +488,7 @@ std::vector<double> absorbed_time(const AffinityGraph& g, const std::vector<int>
     if (!solved && solver == MarkovSolver::Cholesky) {
       const SparseMatrix S = assemble(g.edges, index, diagonal, false);
       nonzeros = static_cast<std::size_t>(S.nonZeros());
+      detail::route_cholmod_messages();
       Eigen::CholmodSupernodalLLT<SparseMatrix, Eigen::Lower> llt(S);
       if (llt.info() != Eigen::Success) throw SolverError("absorbed_time: Cholesky factorisation failed");
       x = llt.solve(b);

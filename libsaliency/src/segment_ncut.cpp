@@ -5,6 +5,7 @@
 // the thread count; the solves here are small or memory bound anyway.
 #define EIGEN_DONT_PARALLELIZE
 
+#include "cholmod_messages.h"
 #include "segment_graph.h"
 
 #include <meshsal/error.h>
@@ -50,6 +51,7 @@ public:
     SparseMatrix M = -W_;
     for (Eigen::Index i = 0; i < M.rows(); ++i)
       M.coeffRef(i, i) += (1.0 - sigma) * sqrt_degree_[i] * sqrt_degree_[i];
+    detail::route_cholmod_messages();
     solver_.compute(M);
     if (solver_.info() != Eigen::Success)
       throw SolverError("segment: the Cholesky factorisation of the Ncut graph failed");
