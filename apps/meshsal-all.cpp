@@ -6,6 +6,7 @@
 
 #include "options_baselines.h"
 #include "options_describe.h"
+#include "options_prior.h"
 #include "options_render.h"
 #include "options_saliency.h"
 #include "options_segment.h"
@@ -42,6 +43,7 @@ int main(int argc, char** argv) {
   RenderOptions render_options;
   render_options.property = "meshsal.saliency";
   cli::Method method = cli::Method::Meshsal;
+  cli::PriorFlags prior;
   cli::add_input_output(app, input, output, "Output .om, .ply or .txt file, - for .om on stdout");
   app.add_option("--keep", keep, "Also write each stage's .om (describe.om, segment.om, saliency.om) "
                                  "into this folder (created if absent)");
@@ -51,6 +53,7 @@ int main(int argc, char** argv) {
   cli::add_smooth_options(app, smooth_options);
   cli::add_method_option(app, method);  // the baselines write the same meshsal.saliency
   cli::add_lee2005_options(app, lee_options);
+  cli::add_prior_options(app, prior);  // after any method; its --up is the render group's
   app.add_option("--render", picture, "Also draw the map to this PNG (views and colours: the "
                                       "render options below, as meshsal-render has them)");
   cli::add_render_options(app, render_options);
@@ -65,7 +68,9 @@ int main(int argc, char** argv) {
       if (ec) throw IOError("cannot create --keep folder " + keep + ": " + ec.message());
     }
     cli::finish_render_options(app, render_options);
-    auto finish = [&](const Mesh& m) {
+    prior.up = saliency_options.up = render_options.up;  // the one --up
+    auto finish = [&](Mesh& m) {
+      if (prior.enabled()) height_prior(m, prior.options());
       cli::write_saliency_output(m, output);
       if (!picture.empty()) render_to_png(m, render_options, picture);
     };

@@ -3,14 +3,16 @@
 //       MAP: .om (`meshsal.saliency` or --property, in the input file's vertex order), .ply
 //       (per-vertex `quality`) or .txt (one value per line). GT: .txt, `nan` = no value.
 //       The area-weighted LCC uses the triangles of MAP (.om/.ply) or of --mesh.
-//   meshsal-eval --dataset DIR [--method meshsal|lee2005|curvature] [--csv F] [--json F]
+//   meshsal-eval --dataset DIR [--method meshsal|lee2005|curvature] [--height-prior W] [--csv F] [--json F]
 //       every DIR/meshes/<name>.obj against DIR/per_vertex/<name>_fixation_time.txt: the map of
-//       the chosen method (with the stages' flags), one row per mesh and the means.
+//       the chosen method (with the stages' flags, and the height prior when W > 0), one row per
+//       mesh and the means.
 // Scores go to stdout as a text table; CSV/JSON files hold no timings (same bytes every run).
 #include "cli.h"
 
 #include "options_baselines.h"
 #include "options_describe.h"
+#include "options_prior.h"
 #include "options_saliency.h"
 #include "options_segment.h"
 #include "options_smooth.h"
@@ -22,6 +24,7 @@
 #include <meshsal/io.h>
 #include <meshsal/log.h>
 #include <meshsal/metrics.h>
+#include <meshsal/prior.h>
 #include <meshsal/properties.h>
 #include <meshsal/saliency.h>
 #include <meshsal/segment.h>
@@ -249,6 +252,7 @@ struct Settings {
   SaliencyOptions saliency;
   SmoothOptions smooth;
   Lee2005Options lee;
+  cli::PriorFlags prior;
   MetricOptions metrics;
   std::string cache;
   std::string cache_key;  // the describe and segment flags given, and the version (see below)
@@ -295,7 +299,8 @@ void describe_and_segment(Mesh& mesh, const std::string& obj, const std::string&
 
 /// Diagnostic maps of the meshsal pipeline (per input vertex), for `--diagnose`.
 std::vector<std::pair<std::string, std::vector<double>>> diagnostic_maps(const Mesh& mesh,
-                                                                         const std::vector<double>& gt) {
+                                                                         const std::vector<double>& gt,
+                                                                         UpAxis up) {
   std::vector<std::pair<std::string, std::vector<double>>> maps;
   const std::size_t n = source_vertex_count(mesh);
   // Descriptor distinctiveness: ‖z_v − mean z‖ per vertex and of its patch's mean descriptor.
@@ -351,6 +356,10 @@ std::vector<std::pair<std::string, std::vector<double>>> diagnostic_maps(const M
   maps.emplace_back("S_f (before smoothing)", source_values(mesh, props::saliency_foreground.name));
   maps.emplace_back("final (smoothed)", source_values(mesh, props::saliency.name));
   maps.emplace_back("oracle: patch mean of GT", oracle);
+  // The viewing prior alone (prior.h): vertices 0..n-1 are the input file's, in order.
+  std::vector<double> height = height_map(mesh, up);
+  height.resize(n);
+  maps.emplace_back(std::string("height along ") + up_axis_name(up), height);
   return maps;
 }
 
@@ -391,6 +400,7 @@ void run_dataset(const std::string& dir, const Settings& s, const std::string& c
         if (s.method == cli::Method::Lee2005) lee2005(mesh, s.lee);
         else curvature_saliency(mesh);
       }
+      if (s.prior.enabled()) height_prior(mesh, s.prior.options());
     } catch (const SolverError& e) {
       // A numerical failure of one mesh's map is a result (reported as "failed"), not the end of
       // the study; bad files still stop the run.
@@ -413,7 +423,7 @@ void run_dataset(const std::string& dir, const Settings& s, const std::string& c
         << num(timer.seconds(), 1) << " s";
     log_info(msg.str());
     if (s.diagnose && s.method == cli::Method::Meshsal) {
-      const auto maps = diagnostic_maps(mesh, gt);
+      const auto maps = diagnostic_maps(mesh, gt, s.prior.up);
       diag_cols.clear();
       Row rl{name, map.size(), {}, false}, ra{name, map.size(), {}, false};
       for (auto& [label, m] : maps) {
@@ -450,6 +460,7 @@ void run_dataset(const std::string& dir, const Settings& s, const std::string& c
   std::ostringstream title;
   title << "method " << cli::method_name(s.method);
   if (s.method == cli::Method::Meshsal) title << ", sigma2 = " << s.saliency.sigma2;
+  if (s.prior.enabled()) title << ", height prior " << s.prior.weight << " along " << up_axis_name(s.prior.up);
   print_table(std::cout, title.str(), kScoreCols, rows);
   if (!diag_lcc.empty()) {
     print_table(std::cout, "diagnostic maps: LCC", diag_cols, diag_lcc);
@@ -478,6 +489,9 @@ void run_dataset(const std::string& dir, const Settings& s, const std::string& c
       const char* keys[] = {"lcc", "lcc_area", "auc", "nss", "kld"};
       out << "{\n  \"method\": \"" << cli::method_name(s.method) << "\",\n";
       if (s.method == cli::Method::Meshsal) out << "  \"sigma2\": " << json_num(s.saliency.sigma2) << ",\n";
+      if (s.prior.enabled())
+        out << "  \"height_prior\": " << json_num(s.prior.weight) << ",\n  \"up_axis\": \"" << up_axis_name(s.prior.up)
+            << "\",\n";
       out << "  \"meshes\": [\n";
       for (std::size_t i = 0; i < rows.size(); ++i) {
         out << "    {\"mesh\": \"" << rows[i].name << "\", \"vertices\": " << rows[i].vertices;
@@ -528,9 +542,12 @@ int main(int argc, char** argv) {
   cli::add_saliency_options(app, s.saliency);
   cli::add_smooth_options(app, s.smooth);
   cli::add_lee2005_options(app, s.lee);
+  cli::add_prior_options(app, s.prior);
+  cli::add_up_option(&app, s.prior.up);
   cli::add_common_options(app, common);
   return cli::run(app, argc, argv, [&] {
     cli::apply_common_options(common);
+    s.saliency.up = s.prior.up;  // the one --up
     for (const char* group : {"describe", "segment"})
       for (const CLI::Option* opt : app.get_option_group(group)->get_options()) {
         if (!opt->count()) continue;
@@ -547,6 +564,7 @@ int main(int argc, char** argv) {
     }
     if (map_path.empty() || gt_path.empty()) throw OptionError("MAP and GT are required (or --dataset DIR)");
     if (!csv.empty() || !json.empty()) throw OptionError("--csv and --json belong to --dataset mode");
+    if (s.prior.enabled()) throw OptionError("--height-prior belongs to --dataset mode (or to meshsal, which writes the map)");
     const LoadedMap m = load_map(map_path, property, mesh_path);
     const std::vector<double> gt = read_values_txt(gt_path);
     const MetricScores sc = score(m.values, gt, m.areas.empty() ? nullptr : &m.areas, s.metrics);

@@ -3,6 +3,7 @@
 #include "cli.h"
 
 #include "options_saliency.h"
+#include "options_up.h"
 
 #include <meshsal/error.h>
 #include <meshsal/io.h>
@@ -20,6 +21,7 @@ int main(int argc, char** argv) {
   SaliencyOptions opt;
   cli::add_input_output(app, input, output, "Output .om file, - for stdout");
   cli::add_saliency_options(app, opt);
+  cli::add_up_option(&app, opt.up);  // --background lowest, --height-weight
   cli::add_common_options(app, common);
   return cli::run(app, argc, argv, [&] {
     cli::apply_common_options(common);

@@ -2,6 +2,7 @@
 // as .om, coloured .ply or .txt by OUT's extension.
 #include "cli.h"
 
+#include "options_prior.h"
 #include "options_smooth.h"
 #include "saliency_output.h"
 
@@ -17,8 +18,11 @@ int main(int argc, char** argv) {
   std::string input, output;
   cli::CommonOptions common;
   SmoothOptions opt;
+  cli::PriorFlags prior;
   cli::add_input_output(app, input, output, "Output .om, .ply or .txt file, - for .om on stdout");
   cli::add_smooth_options(app, opt);
+  cli::add_prior_options(app, prior);
+  cli::add_up_option(&app, prior.up);
   cli::add_common_options(app, common);
   return cli::run(app, argc, argv, [&] {
     cli::apply_common_options(common);
@@ -27,6 +31,7 @@ int main(int argc, char** argv) {
     Mesh mesh;
     read_mesh(input, mesh);
     smooth(mesh, opt);
+    if (prior.enabled()) height_prior(mesh, prior.options());
     cli::write_saliency_output(mesh, output);
   });
 }

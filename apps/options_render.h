@@ -2,6 +2,8 @@
 // defaults --help shows (so that meshsal-render and `meshsal --render` agree with the library).
 #pragma once
 
+#include "options_up.h"
+
 #include <meshsal/error.h>
 #include <meshsal/render.h>
 
@@ -50,21 +52,17 @@ inline void add_render_options(CLI::App& app, RenderOptions& o) {
   g->add_option("--fov", o.fov, "Perspective field of view across a view's smaller side, degrees")
       ->capture_default_str()
       ->check(CLI::Range(1.0, 120.0));
-  std::map<std::string, UpAxis> axes{{"x", UpAxis::PosX},  {"y", UpAxis::PosY},  {"z", UpAxis::PosZ},
-                                     {"-x", UpAxis::NegX}, {"-y", UpAxis::NegY}, {"-z", UpAxis::NegZ}};
-  g->add_option("--up", o.up, "The mesh's up axis (x, y, z, -x, -y, -z)")
-      ->transform(CLI::CheckedTransformer(axes, CLI::ignore_case).description(""))
-      ->type_name("AXIS")
-      ->default_str("y");
+  add_up_option(g, o.up, "The mesh's up axis (x, y, z, -x, -y, -z)");
   char rgb[16];
   std::snprintf(rgb, sizeof rgb, "%d,%d,%d", o.background[0], o.background[1], o.background[2]);
+  // (not --background: in `meshsal` that is the saliency stage's choice of background seeds)
   g->add_option_function<std::string>(
-       "--background",
+       "--background-color",
        [&o](const std::string& s) {
          try {
            o.background = parse_color(s);
          } catch (const OptionError& e) {
-           throw CLI::ValidationError("--background", e.what());
+           throw CLI::ValidationError("--background-color", e.what());
          }
        },
        "Background colour: white, black, gray, #rrggbb or r,g,b")

@@ -37,15 +37,22 @@ inline void add_saliency_options(CLI::App& app, SaliencyOptions& o) {
       ->transform(CLI::CheckedTransformer(scales, CLI::ignore_case))
       ->default_str("max");
   std::map<std::string, BackgroundPrior> priors{{"variance", BackgroundPrior::Variance},
-                                                {"flattest", BackgroundPrior::Flattest}};
+                                                {"flattest", BackgroundPrior::Flattest},
+                                                {"lowest", BackgroundPrior::Lowest}};
   g->add_option("--background", o.background,
-                "Background seeds: the segment of smallest descriptor variance (variance, the paper) "
-                "or of smallest mean |mean curvature| (flattest; docs/evaluation.md)")
+                "Background seeds: the segment of smallest descriptor variance (variance, the paper), "
+                "of smallest mean |mean curvature| (flattest) or lowest along --up (lowest; "
+                "docs/evaluation.md)")
       ->transform(CLI::CheckedTransformer(priors, CLI::ignore_case))
       ->default_str("variance");
   g->add_option("--curvature-weight", o.curvature_weight,
                 "Append this weight x the patch's mean |H| x 1.5% of the mesh scale to every patch "
                 "descriptor (0: the paper's descriptor; docs/evaluation.md)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  g->add_option("--height-weight", o.height_weight,
+                "Append this weight x the patch's mean height along --up (0 bottom, 1 top) to every "
+                "patch descriptor (0: the paper's descriptor; docs/evaluation.md)")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   std::map<std::string, MarkovSolver> solvers{{"auto", MarkovSolver::Auto},

@@ -33,13 +33,14 @@ inline void add_segment_options(CLI::App& app, SegmentOptions& o) {
   std::map<std::string, SegmentMethod> methods{{"auto", SegmentMethod::Auto},
                                                {"direct", SegmentMethod::Direct},
                                                {"multilevel", SegmentMethod::Multilevel}};
-  g->add_option("--method", o.method,
+  // (not --method: in `meshsal` and `meshsal-eval` that chooses meshsal or a baseline)
+  g->add_option("--ncut-method", o.method,
                 "auto: multilevel above --multilevel-above vertices; direct: full-resolution "
                 "eigensolve; multilevel: always on supervertices")
       ->transform(CLI::CheckedTransformer(methods, CLI::ignore_case))
       ->default_str("auto");
   g->add_option("--multilevel-above", o.multilevel_above,
-                "With --method auto, components with more vertices use the supervertex graph")
+                "With --ncut-method auto, components with more vertices use the supervertex graph")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   g->add_option("--supervertices", o.supervertices, "Supervertices of the multilevel scheme, over the mesh")

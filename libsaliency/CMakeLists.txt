@@ -46,6 +46,7 @@ set_source_files_properties(src/markov.cpp src/saliency.cpp PROPERTIES COMPILE_O
 meshsal_add_module(smooth SOURCES src/smooth.cpp DEPENDS core PRIVATE_LIBS CHOLMOD::CHOLMOD)
 meshsal_add_module(render SOURCES src/render.cpp src/font5x7.cpp DEPENDS core export PRIVATE_LIBS PNG::PNG)
 meshsal_add_module(eval SOURCES src/metrics.cpp DEPENDS core)
+meshsal_add_module(prior SOURCES src/prior.cpp DEPENDS core)
 
 add_library(meshsal INTERFACE)
 add_library(meshsal::meshsal ALIAS meshsal)

@@ -1,7 +1,12 @@
 // The executables as a user runs them: pipes, exit codes, clean stdout, untouched inputs.
 #include "helpers.h"
 
+#include <meshsal/io.h>
+
+#include <algorithm>
+#include <cmath>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 using namespace meshsal::test;
@@ -87,10 +92,90 @@ TEST_CASE("exit codes and one-line errors") {
   CHECK(run_command("echo 'not om' | " + d + " - " + temp_dir() + "/x.om 2>/dev/null") == 65);
 }
 
-TEST_CASE("--help documents every option with its default from the library") {
+// (A test name must not start with "--": ctest passes it to Catch as a test spec, which then reads
+// it as a flag: "--help ..." printed the help and "passed" without running.)
+TEST_CASE("help: --help documents every option with its default from the library") {
   std::string help;
   REQUIRE(run_command(app("meshsal-describe") + " --help", &help) == 0);
   for (const char* s : {"--radius", "0.015", "--grid", "16", "--order", "8", "--radius-reading",
                         "--no-hit-height", "1.5", "--threads", "--quiet", "--verbose"})
     CHECK_THAT(help, Catch::Contains(s));
+  // the options beyond the paper, in the all-in-one and in the stages that use them
+  REQUIRE(run_command(app("meshsal") + " --help", &help) == 0);
+  for (const char* s : {"--background", "lowest", "flattest", "--height-weight", "--height-prior", "--up", "--method"})
+    CHECK_THAT(help, Catch::Contains(s));
+  REQUIRE(run_command(app("meshsal-saliency") + " --help", &help) == 0);
+  for (const char* s : {"--height-weight", "--up", "--curvature-weight"}) CHECK_THAT(help, Catch::Contains(s));
+  // one flag, one meaning: no tool lists a flag twice (CLI11 lets two option groups hold the same
+  // name, and the first one then takes every value)
+  for (const char* tool : {"meshsal", "meshsal-eval", "meshsal-describe", "meshsal-segment", "meshsal-saliency",
+                           "meshsal-smooth", "meshsal-render", "meshsal-inspect"}) {
+    INFO(tool);
+    REQUIRE(run_command(app(tool) + " --help", &help) == 0);
+    std::istringstream lines(help);
+    std::string line;
+    std::map<std::string, int> seen;
+    while (std::getline(lines, line)) {
+      const std::size_t b = line.find_first_not_of(' ');
+      if (b == std::string::npos || line[b] != '-') continue;
+      std::istringstream names(line.substr(b, line.find(' ', b) - b));
+      std::string name;
+      while (std::getline(names, name, ','))
+        if (name.rfind("--", 0) == 0) ++seen[name.substr(0, name.find_first_of("={"))];
+    }
+    CHECK(seen.size() > 3);
+    for (const auto& [name, count] : seen) {
+      INFO(name);
+      CHECK(count == 1);
+    }
+  }
+  // render's colour is not the seeds' --background
+  const std::string png = temp_dir() + "/cli_bg.png";
+  CHECK(run_command(app("meshsal") + " " + bundled_mesh() + " " + temp_dir() + "/cli_bg.txt --method curvature --render " +
+                    png + " --background-color black --width 64 --height 48" + kQuiet) == 0);
+  CHECK(run_command(app("meshsal") + " " + bundled_mesh() + " " + temp_dir() + "/cli_bg.txt --background black" + kQuiet) == 64);
+  REQUIRE(run_command(app("meshsal-smooth") + " --help", &help) == 0);
+  for (const char* s : {"--height-prior", "--up"}) CHECK_THAT(help, Catch::Contains(s));
+}
+
+TEST_CASE("a height prior of 1 writes the height along --up, in the file's vertex order") {
+  const std::string out = temp_dir() + "/cli_height.txt";
+  REQUIRE(run_command(app("meshsal") + " " + bundled_mesh() + " " + out +
+                      " --method curvature --height-prior 1 --up -z" + kQuiet) == 0);
+  meshsal::Mesh m;
+  meshsal::read_mesh(bundled_mesh(), m);
+  double lo = 1e300, hi = -1e300;
+  for (auto v : m.vertices()) lo = std::min(lo, -m.point(v)[2]), hi = std::max(hi, -m.point(v)[2]);
+  std::ifstream f(out);
+  double x;
+  std::size_t i = 0, wrong = 0;
+  while (f >> x) {
+    REQUIRE(i < m.n_vertices());
+    const double h = (-m.point(meshsal::Mesh::VertexHandle(int(i)))[2] - lo) / (hi - lo);
+    wrong += std::abs(x - h) > 1e-6;
+    ++i;
+  }
+  CHECK(i == m.n_vertices());
+  CHECK(wrong == 0);
+  // refusals: a weight outside [0,1], an unknown axis, and the prior in single-map scoring
+  std::string err;
+  CHECK(run_command(app("meshsal") + " " + bundled_mesh() + " " + out + " --height-prior 2 2>&1 >/dev/null", &err) == 64);
+  CHECK(count_lines(err) == 1);
+  CHECK(run_command(app("meshsal-smooth") + " - " + out + " --up w 2>&1 >/dev/null < /dev/null", &err) == 64);
+  CHECK(run_command(app("meshsal-eval") + " " + out + " " + out + " --height-prior 0.5 2>&1 >/dev/null", &err) == 64);
+  CHECK_THAT(err, Catch::Contains("--dataset"));
+}
+
+TEST_CASE("CHOLMOD's messages never reach stdout, where the mesh bytes go") {
+  // With the paper's sigma2 the chain's factorisation fails on the gaze horse
+  // (docs/evaluation.md); CHOLMOD used to print its warning with printf, into the stream.
+  const std::string d = shared_data();
+  const std::string horse = d + "/gaze/meshes/horse.obj";
+  if (d.empty() || !std::ifstream(horse)) {
+    WARN("SKIPPED: ../shared/data/gaze is absent");
+    return;
+  }
+  std::string out;
+  CHECK(run_command(app("meshsal") + " " + horse + " - --sigma2 0.006667" + kQuiet, &out) == 70);
+  CHECK(out.empty());
 }

@@ -541,6 +541,57 @@ TEST_CASE("the flattest background prior picks the segment of least curvature, a
   CHECK_THROWS_AS(saliency(weighted, ow), OptionError);
 }
 
+TEST_CASE("the lowest background prior picks the segment lowest along the up axis") {
+  // The least-varied grid (the paper's rule picks segment 5) with segment 6 lowered along z.
+  Mesh m = least_varied_grid();
+  auto hs = props::find(m, props::segment).value();
+  for (auto v : m.vertices())
+    if (m.property(hs, v) == 6) m.point(v)[2] = -0.1;
+  SaliencyOptions o;
+  o.background = BackgroundPrior::Lowest;
+  o.up = UpAxis::PosZ;
+  Mesh a = m, b = m, c = m, d = m;
+  CHECK(saliency(a).background_segment == 5);
+  CHECK(saliency(b, o).background_segment == 6);
+  CHECK(run_record(b, "saliency").find("\"background\":\"lowest\"") != std::string::npos);
+  CHECK(run_record(b, "saliency").find("\"up\":\"z\"") != std::string::npos);
+  // along y the grid's bottom row of segments ties; the lowest id wins (segment 0); upside down
+  // the top row holds only one-vertex strips (fewer than 3 patches), so the next row's first (8)
+  o.up = UpAxis::PosY;
+  CHECK(saliency(c, o).background_segment == 0);
+  o.up = UpAxis::NegY;
+  CHECK(saliency(d, o).background_segment == 8);
+  CHECK(run_record(a, "saliency").find("\"up\"") == std::string::npos);  // no axis used, none recorded
+}
+
+TEST_CASE("the height weight makes S_b grow with the height above the lowest segment") {
+  // Every patch has the same descriptor: the height component is the only distance. With the
+  // seeds at the bottom, a patch's absorbed time then grows with its height.
+  Mesh m = partitioned_grid(24, 8, 4, [](int) { return std::vector<float>(25, 0.5f); });
+  SaliencyOptions o;
+  o.background = BackgroundPrior::Lowest;
+  o.height_weight = 1.0;
+  const SaliencyResult r = saliency(m, o);
+  CHECK(r.background_segment == 0);
+  CHECK(r.max_distance == Approx(1.0 - 1.5 / 24.0));  // the patch rows' mean heights: 1.5/24 to 1
+  CHECK(run_record(m, "saliency").find("\"height_weight\":1") != std::string::npos);
+  auto hp = props::find(m, props::patch).value();
+  auto hs = props::find(m, props::segment).value();
+  std::vector<double> height(r.background.size(), 0.0), count(r.background.size(), 0.0);
+  std::vector<char> seed(r.background.size(), 0);
+  for (auto v : m.vertices()) {
+    const int p = m.property(hp, v);  // patch ids are 0.. here: dense = id
+    height[p] += m.point(v)[1], count[p] += 1, seed[p] = m.property(hs, v) == 0;
+  }
+  for (std::size_t p = 0; p < height.size(); ++p) height[p] /= count[p];
+  for (std::size_t p = 0; p < height.size(); ++p)  // the transient patches, in the order of height
+    for (std::size_t q = 0; q < height.size(); ++q)
+      if (!seed[p] && !seed[q] && height[p] < height[q] - 1e-9) CHECK(r.background[p] < r.background[q]);
+  CHECK(*std::max_element(r.background.begin(), r.background.end()) == 1.0);
+  o.height_weight = -1;
+  CHECK_THROWS_AS(saliency(m, o), OptionError);
+}
+
 TEST_CASE("an unreachable patch gets S_b = 1 by the documented rule") {
   // all patches alike except patch 0, whose descriptor is far from every other: its distance to
   // all of them is the largest distance (d̂ = 1 > 2/3), so it has no graph edge at all.

@@ -273,6 +273,7 @@ BaselineResult lee2005(Mesh& mesh, const Lee2005Options& o) {
       .result("min_value", r.min_value)
       .result("max_value", r.max_value);
   store_run_record(mesh, rec);
+  remove_run_record(mesh, "prior");  // a new map: no prior in it (prior.h)
   if (r.flat_scales == o.scales.size()) log_info("lee2005: no scale has contrast, the map is all 0");
   return r;
 }
@@ -292,6 +293,7 @@ BaselineResult curvature_saliency(Mesh& mesh) {
       .result("min_value", r.min_value)
       .result("max_value", r.max_value);
   store_run_record(mesh, rec);
+  remove_run_record(mesh, "prior");  // a new map: no prior in it (prior.h)
   return r;
 }
 

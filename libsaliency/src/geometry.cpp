@@ -1,3 +1,4 @@
+#include <meshsal/error.h>
 #include <meshsal/geometry.h>
 
 #include <Eigen/Dense>
@@ -7,6 +8,55 @@
 #include <limits>
 
 namespace meshsal {
+
+UpAxis parse_up_axis(const std::string& name) {
+  if (name == "x" || name == "+x") return UpAxis::PosX;
+  if (name == "y" || name == "+y") return UpAxis::PosY;
+  if (name == "z" || name == "+z") return UpAxis::PosZ;
+  if (name == "-x") return UpAxis::NegX;
+  if (name == "-y") return UpAxis::NegY;
+  if (name == "-z") return UpAxis::NegZ;
+  throw OptionError("unknown up axis '" + name + "' (x, y, z, -x, -y, -z)");
+}
+
+const char* up_axis_name(UpAxis axis) {
+  switch (axis) {
+    case UpAxis::PosX: return "x";
+    case UpAxis::PosY: return "y";
+    case UpAxis::PosZ: return "z";
+    case UpAxis::NegX: return "-x";
+    case UpAxis::NegY: return "-y";
+    case UpAxis::NegZ: return "-z";
+  }
+  return "?";
+}
+
+Vec3 up_vector(UpAxis axis) {
+  switch (axis) {
+    case UpAxis::PosX: return {1, 0, 0};
+    case UpAxis::PosY: return {0, 1, 0};
+    case UpAxis::PosZ: return {0, 0, 1};
+    case UpAxis::NegX: return {-1, 0, 0};
+    case UpAxis::NegY: return {0, -1, 0};
+    case UpAxis::NegZ: return {0, 0, -1};
+  }
+  return {0, 1, 0};
+}
+
+std::vector<double> height_map(const Mesh& mesh, UpAxis up) {
+  const Vec3 u = up_vector(up);
+  std::vector<double> h(mesh.n_vertices(), 0.0);
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (auto v : mesh.vertices()) {
+    if (mesh.is_isolated(v)) continue;
+    const double a = OpenMesh::dot(mesh.point(v), u);
+    lo = std::min(lo, a), hi = std::max(hi, a);
+  }
+  if (!(hi > lo)) return h;  // no face, or flat along the axis
+  for (auto v : mesh.vertices())
+    if (!mesh.is_isolated(v)) h[std::size_t(v.idx())] = (OpenMesh::dot(mesh.point(v), u) - lo) / (hi - lo);
+  return h;
+}
 
 double mesh_scale(const Mesh& mesh) {
   std::vector<char> use(mesh.n_vertices(), 0);

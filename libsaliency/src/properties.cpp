@@ -28,7 +28,8 @@ std::vector<PropertyInfo> contract() {
           info(patch),               info(saliency_background), info(saliency_foreground),
           info(seed),                info(saliency),         info(format_version),
           info(source_vertex_count), info(run_describe),     info(run_segment),
-          info(run_saliency),        info(run_smooth)};
+          info(run_saliency),        info(run_smooth),
+          info(run_prior)};
 }
 
 std::optional<std::string> stored_type(const Mesh& mesh, Entity entity, const std::string& name) {
@@ -135,6 +136,11 @@ std::string run_record(const Mesh& mesh, const std::string& stage) {
   OpenMesh::MPropHandleT<std::string> h;
   if (!mesh.get_property_handle(h, "meshsal.run." + stage)) return "";
   return mesh.property(h);
+}
+
+void remove_run_record(Mesh& mesh, const std::string& stage) {
+  OpenMesh::MPropHandleT<std::string> h;
+  if (mesh.get_property_handle(h, "meshsal.run." + stage)) mesh.remove_property(h);
 }
 
 }  // namespace meshsal

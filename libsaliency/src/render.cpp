@@ -17,16 +17,6 @@
 
 namespace meshsal {
 
-UpAxis parse_up_axis(const std::string& name) {
-  if (name == "x" || name == "+x") return UpAxis::PosX;
-  if (name == "y" || name == "+y") return UpAxis::PosY;
-  if (name == "z" || name == "+z") return UpAxis::PosZ;
-  if (name == "-x") return UpAxis::NegX;
-  if (name == "-y") return UpAxis::NegY;
-  if (name == "-z") return UpAxis::NegZ;
-  throw OptionError("unknown up axis '" + name + "' (x, y, z, -x, -y, -z)");
-}
-
 RGB parse_color(const std::string& text) {
   if (text == "white") return {255, 255, 255};
   if (text == "black") return {0, 0, 0};
@@ -186,15 +176,8 @@ std::vector<ViewAngles> view_angles(const RenderOptions& o) {
 
 // The mesh's up (U), right (R) and front (F = R x U, where the front view's camera is) axes.
 void mesh_axes(UpAxis up, Vec3& U, Vec3& R, Vec3& F) {
-  const Vec3 X(1, 0, 0), Y(0, 1, 0), Z(0, 0, 1);
-  switch (up) {
-    case UpAxis::PosX: U = X, R = Y; break;
-    case UpAxis::PosY: U = Y, R = X; break;
-    case UpAxis::PosZ: U = Z, R = X; break;
-    case UpAxis::NegX: U = -X, R = Y; break;
-    case UpAxis::NegY: U = -Y, R = X; break;
-    case UpAxis::NegZ: U = -Z, R = X; break;
-  }
+  U = up_vector(up);
+  R = (up == UpAxis::PosX || up == UpAxis::NegX) ? Vec3(0, 1, 0) : Vec3(1, 0, 0);
   F = R % U;
 }
 

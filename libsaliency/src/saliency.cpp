@@ -28,6 +28,8 @@ void check_options(const SaliencyOptions& o) {
   if (o.min_segment_patches < 1) throw OptionError("saliency: min segment patches must be >= 1");
   if (!(o.curvature_weight >= 0.0) || !std::isfinite(o.curvature_weight))
     throw OptionError("saliency: curvature weight must be >= 0");
+  if (!(o.height_weight >= 0.0) || !std::isfinite(o.height_weight))
+    throw OptionError("saliency: height weight must be >= 0");
 }
 
 double squared_distance(const double* a, const double* b, std::size_t dim) {
@@ -401,30 +403,46 @@ PatchSetup patch_setup(const Mesh& mesh, const SaliencyOptions& o, SaliencyResul
       if (dense[v.idx()] >= 0) patch_curvature[dense[v.idx()]] += std::abs(h[v.idx()]) * rho;
     for (int p = 0; p < n; ++p) patch_curvature[p] /= count[p];
   }
-  if (o.curvature_weight > 0.0) {
+  // Beyond the paper: each patch's mean height along `up`, for the height component and the
+  // lowest prior.
+  std::vector<double> patch_height;
+  if (o.height_weight > 0.0 || o.background == BackgroundPrior::Lowest) {
+    const std::vector<double> h = height_map(mesh, o.up);
+    patch_height.assign(static_cast<std::size_t>(n), 0.0);
+    for (auto v : mesh.vertices())
+      if (dense[v.idx()] >= 0) patch_height[dense[v.idx()]] += h[v.idx()];
+    for (int p = 0; p < n; ++p) patch_height[p] /= count[p];
+  }
+  // One more descriptor component per patch: weight × value[p].
+  auto append_component = [&](double weight, const std::vector<double>& value) {
     std::vector<double> extended(static_cast<std::size_t>(n) * (dim + 1));
     for (int p = 0; p < n; ++p) {
       std::copy(z.begin() + static_cast<std::ptrdiff_t>(p * dim), z.begin() + static_cast<std::ptrdiff_t>((p + 1) * dim),
                 extended.begin() + static_cast<std::ptrdiff_t>(p * (dim + 1)));
-      extended[p * (dim + 1) + dim] = o.curvature_weight * patch_curvature[p];
+      extended[p * (dim + 1) + dim] = weight * value[p];
     }
     z.swap(extended);
     ++dim;
-  }
+  };
+  if (o.curvature_weight > 0.0) append_component(o.curvature_weight, patch_curvature);
+  if (o.height_weight > 0.0) append_component(o.height_weight, patch_height);
 
   // Background seeds: the patches of the segment with the smallest feature variance (eq. 4), or
-  // (Flattest) the smallest mean patch curvature.
+  // (Flattest) the smallest mean patch curvature, or (Lowest) the smallest mean patch height.
   const std::vector<int> segment_ids = distinct_ids(patch_segment);
   const int ns = static_cast<int>(segment_ids.size());
   r.segments = static_cast<std::size_t>(ns);
   std::vector<int> seg_of(static_cast<std::size_t>(n));
   std::vector<int> seg_patches(static_cast<std::size_t>(ns), 0);
-  // seg_score: Σ over a segment's patches of ‖z_p − z̄‖² (eq. 4) or of the patch curvature;
-  // divided by the patch count below, the segment's variance or mean curvature.
+  // seg_score: Σ over a segment's patches of ‖z_p − z̄‖² (eq. 4), of the patch curvature or of the
+  // patch height; divided by the patch count below, the segment's variance, mean curvature or
+  // mean height.
   std::vector<double> seg_score(static_cast<std::size_t>(ns), 0.0);
   for (int p = 0; p < n; ++p) ++seg_patches[seg_of[p] = rank_of(segment_ids, patch_segment[p])];
   if (o.background == BackgroundPrior::Flattest) {
     for (int p = 0; p < n; ++p) seg_score[seg_of[p]] += patch_curvature[p];
+  } else if (o.background == BackgroundPrior::Lowest) {
+    for (int p = 0; p < n; ++p) seg_score[seg_of[p]] += patch_height[p];
   } else {
     std::vector<double> seg_mean(static_cast<std::size_t>(ns) * dim, 0.0);
     for (int p = 0; p < n; ++p)
@@ -504,7 +522,10 @@ SaliencyResult saliency(Mesh& mesh, const SaliencyOptions& o) {
   if (o.distance_scale == DistanceScale::Median)  // default records stay byte-identical
     rec.option("distance_scale", "median").result("weight_distance_scale", r.weight_distance_scale);
   if (o.background == BackgroundPrior::Flattest) rec.option("background", "flattest");
+  if (o.background == BackgroundPrior::Lowest) rec.option("background", "lowest");
   if (o.curvature_weight > 0.0) rec.option("curvature_weight", o.curvature_weight);
+  if (o.height_weight > 0.0) rec.option("height_weight", o.height_weight);
+  if (o.height_weight > 0.0 || o.background == BackgroundPrior::Lowest) rec.option("up", up_axis_name(o.up));
   store_run_record(mesh, rec);
   std::ostringstream msg;
   msg << "saliency: " << n << " patches, " << r.background_seeds << " background and "

@@ -4,6 +4,8 @@
 #include <meshsal/properties.h>
 #include <meshsal/smooth.h>
 
+#include "cholmod_messages.h"
+
 #include <Eigen/CholmodSupport>
 #include <Eigen/IterativeLinearSolvers>
 #include <Eigen/SparseCore>
@@ -128,6 +130,7 @@ void implicit_smoothing(const Mesh& mesh, std::vector<double>& s, double t, Smoo
   Eigen::VectorXd x;
   if (solver == SmoothSolver::Cholesky) {
     const Eigen::SparseMatrix<double> lower = Eigen::SparseMatrix<double>(A).triangularView<Eigen::Lower>();
+    detail::route_cholmod_messages();
     Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>, Eigen::Lower> llt(lower);
     if (llt.info() != Eigen::Success) throw SolverError("smooth: Cholesky factorisation of M + tL failed");
     x = llt.solve(b);
@@ -210,6 +213,7 @@ SmoothResult smooth(Mesh& mesh, const SmoothOptions& o) {
       .result("min_value", r.min_value)
       .result("max_value", r.max_value);
   store_run_record(mesh, rec);
+  remove_run_record(mesh, "prior");  // a new map: no prior in it (prior.h)
   std::ostringstream msg;
   msg << "smooth: " << nv << " vertices, ";
   if (o.method == SmoothMethod::Explicit) msg << r.iterations << " averaging steps, ";

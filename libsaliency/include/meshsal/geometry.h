@@ -3,9 +3,24 @@
 
 #include <meshsal/mesh.h>
 
+#include <string>
 #include <vector>
 
 namespace meshsal {
+
+/// A direction of the file's coordinates that points up for the viewer (render, prior.h).
+enum class UpAxis { PosX, PosY, PosZ, NegX, NegY, NegZ };
+
+/// Parses "x", "y", "z", "-x", "-y", "-z" (also "+x"...); throws OptionError otherwise.
+UpAxis parse_up_axis(const std::string& name);
+/// "x", "y", "z", "-x", "-y", "-z".
+const char* up_axis_name(UpAxis axis);
+/// The unit vector of the axis.
+Vec3 up_vector(UpAxis axis);
+/// Per mesh vertex: its height along the axis, (⟨p, up⟩ − min) / (max − min) with min and max over
+/// the vertices that belong to a face; 0 for vertices without a face, and everywhere when the mesh
+/// is flat along the axis or has no face. Invariant to translation and scale.
+std::vector<double> height_map(const Mesh& mesh, UpAxis up);
 
 /// The mesh's scale: the diagonal of its bounding box in its principal axes (eigenvectors of the
 /// covariance of the vertices that belong to a face; all vertices if none does). Unlike the

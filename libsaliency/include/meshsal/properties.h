@@ -76,6 +76,10 @@ inline constexpr Property<std::string, Entity::Mesh> run_saliency{
     "meshsal.run.saliency", "string", "saliency", "", "JSON record of the saliency run"};
 inline constexpr Property<std::string, Entity::Mesh> run_smooth{
     "meshsal.run.smooth", "string", "smooth", "", "JSON record of the smooth run"};
+inline constexpr Property<std::string, Entity::Mesh> run_prior{
+    "meshsal.run.prior", "string", "prior", "",
+    "JSON record of the height prior mixed into meshsal.saliency (--height-prior); absent when the "
+    "map has no prior"};
 
 /// Untyped description of a contract property, for documentation and `meshsal-inspect`.
 struct PropertyInfo {
@@ -189,5 +193,7 @@ private:
 void store_run_record(Mesh& mesh, const RunRecord& record);
 /// The stored JSON record of a stage, or "" when the stage has not run on this mesh.
 std::string run_record(const Mesh& mesh, const std::string& stage);
+/// Removes `meshsal.run.<stage>` if present (a stage whose result another stage has replaced).
+void remove_run_record(Mesh& mesh, const std::string& stage);
 
 }  // namespace meshsal

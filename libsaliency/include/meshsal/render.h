@@ -24,6 +24,7 @@
 #pragma once
 
 #include <meshsal/colormap.h>
+#include <meshsal/geometry.h>  // UpAxis
 #include <meshsal/mesh.h>
 
 #include <cstdint>
@@ -31,12 +32,6 @@
 #include <vector>
 
 namespace meshsal {
-
-/// Which direction of the mesh's coordinates points up in the pictures.
-enum class UpAxis { PosX, PosY, PosZ, NegX, NegY, NegZ };
-
-/// Parses "x", "y", "z", "-x", "-y", "-z" (also "+x"...); throws OptionError otherwise.
-UpAxis parse_up_axis(const std::string& name);
 
 /// Parses "white", "black", "gray", "#rrggbb", "rrggbb" or "r,g,b" (0..255); throws OptionError.
 RGB parse_color(const std::string& text);

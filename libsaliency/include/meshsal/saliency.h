@@ -26,6 +26,7 @@
 // A vertex with a negative patch id belongs to no patch: S_b = S_f = 0 and no seed flag.
 #pragma once
 
+#include <meshsal/geometry.h>  // UpAxis
 #include <meshsal/markov.h>
 #include <meshsal/mesh.h>
 
@@ -45,6 +46,7 @@ enum class DistanceScale {
 enum class BackgroundPrior {
   Variance,  ///< the smallest feature variance, eq. 4 (the paper; default)
   Flattest,  ///< the smallest mean |H| (mean curvature, baselines.h) over its patches
+  Lowest,    ///< the smallest mean height along `up` over its patches (where the object stands)
 };
 
 struct SaliencyOptions {
@@ -69,6 +71,10 @@ struct SaliencyOptions {
   /// |H|·ρ, ρ = 1.5 % of the mesh scale (the default descriptor radius), a scale-invariant
   /// curvature of the order of the Zernike moduli.
   double curvature_weight = 0.0;
+  /// > 0 appends one component to every patch descriptor: this weight × the patch's mean height
+  /// along `up` (geometry.h height_map, in [0,1]): the viewing prior inside the chain.
+  double height_weight = 0.0;
+  UpAxis up = UpAxis::PosY;  ///< the viewer's up axis (Lowest, height_weight)
 };
 
 struct SaliencyResult {
