@@ -10,7 +10,9 @@
 #      (make_meshes loop), with the growth exponent of each stage (log-log slope);
 #   3. both Markov passes at 3000 patches (bench_pipeline --markov, median of 9);
 #   4. the quality table on ../shared/data/gaze (meshsal-eval --dataset): meshsal (default options,
-#      the paper's sigma2 = 2/300, and --background flattest), Lee 2005 and |mean curvature|, every
+#      the paper's sigma2 = 2/300, --background flattest, and the viewing prior in the chain:
+#      --background lowest --height-weight 1), Lee 2005 and |mean curvature| (alone and with the
+#      height prior mixed in, --height-prior 0.5) and the height alone (--height-prior 1), every
 #      metric per mesh and the mean.
 # --quick: one run per mesh, the scaling series without the 2 M mesh, the quality tables on three
 # gaze meshes: a few minutes. The full report takes ~30-40 minutes on 2 cores.
@@ -154,11 +156,14 @@ emit "## 4. Agreement with human gaze (../shared/data/gaze)"
 emit ""
 emit "\`meshsal-eval --dataset ../shared/data/gaze --method M $only\` (docs/evaluation.md explains the"
 emit "metrics, the study of sigma2 and which stage loses the signal). LCC area = area-weighted LCC;"
-emit "KLD: lower is better; \"failed\": the map could not be computed (solver error)."
+emit "KLD: lower is better; \"failed\": the map could not be computed (solver error). \"curvature"
+emit "--height-prior 1\" is the height along +y alone (the viewing prior, meshsal/prior.h)."
 emit ""
 summary=()
 cache="$work/cache.$$"   # describe+segment shared by the two meshsal runs of this report only
-for cfg in "meshsal|" "meshsal|--sigma2 0.006667" "meshsal|--background flattest" "lee2005|" "curvature|"; do
+for cfg in "meshsal|" "meshsal|--sigma2 0.006667" "meshsal|--background flattest" \
+           "meshsal|--background lowest --height-weight 1" "lee2005|" "curvature|" \
+           "lee2005|--height-prior 0.5" "curvature|--height-prior 0.5" "curvature|--height-prior 1"; do
   method="${cfg%%|*}"; extra="${cfg#*|}"
   echo "report.sh: scoring $method $extra" >&2
   # shellcheck disable=SC2086
