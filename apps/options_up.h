@@ -12,7 +12,7 @@
 
 namespace meshsal::cli {
 
-inline const char* kUpDescription = "The viewer's up axis in the file's coordinates (x, y, z, -x, -y, -z)";
+inline constexpr const char* kUpDescription = "The viewer's up axis in the file's coordinates (x, y, z, -x, -y, -z)";
 
 inline void add_up_option(CLI::App* group, UpAxis& up, const std::string& description = kUpDescription) {
   std::map<std::string, UpAxis> axes{{"x", UpAxis::PosX},  {"y", UpAxis::PosY},  {"z", UpAxis::PosZ},

@@ -171,10 +171,7 @@ TEST_CASE("CHOLMOD's messages never reach stdout, where the mesh bytes go") {
   // (docs/evaluation.md); CHOLMOD used to print its warning with printf, into the stream.
   const std::string d = shared_data();
   const std::string horse = d + "/gaze/meshes/horse.obj";
-  if (d.empty() || !std::ifstream(horse)) {
-    WARN("SKIPPED: ../shared/data/gaze is absent");
-    return;
-  }
+  MESHSAL_REQUIRE_DATA(std::string(!d.empty() && std::ifstream(horse) ? horse : ""));
   std::string out;
   CHECK(run_command(app("meshsal") + " " + horse + " - --sigma2 0.006667" + kQuiet, &out) == 70);
   CHECK(out.empty());

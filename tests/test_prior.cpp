@@ -115,6 +115,7 @@ TEST_CASE("the prior's record is dropped when a stage writes a new map") {
   curvature_saliency(m);
   height_prior(m);
   CHECK(!run_record(m, "prior").empty());
+  CHECK_THROWS_AS(height_prior(m), InputError);  // once: the record describes the map
   curvature_saliency(m);
   CHECK(run_record(m, "prior").empty());
   height_prior(m);
@@ -134,10 +135,8 @@ TEST_CASE("on the gaze data, height along +y agrees with where people looked") {
   // docs/evaluation.md: over the 14 meshes of ../shared/data/gaze, the height alone scores a mean
   // LCC of 0.107 and AUC of 0.598 (LCC > 0 on 13 meshes); upside down it must be the opposite.
   const std::string d = test::shared_data();
-  if (d.empty() || !std::filesystem::exists(d + "/gaze/per_vertex/bunny_fixation_time.txt")) {
-    WARN("SKIPPED: ../shared/data/gaze is absent");
-    return;
-  }
+  MESHSAL_REQUIRE_DATA(std::string(
+      !d.empty() && std::filesystem::exists(d + "/gaze/per_vertex/vase_fixation_time.txt") ? d : ""));
   const char* names[] = {"bunny", "car",      "dragon",  "fandisk",   "hand", "horse", "igea",
                          "james", "meca",     "michael3", "octopus", "rockerarm", "sofa", "vase"};
   double lcc_up = 0, auc_up = 0, auc_down = 0;

@@ -14,6 +14,9 @@ HeightPriorResult height_prior(Mesh& mesh, const HeightPriorOptions& o) {
   if (!(o.weight >= 0.0 && o.weight <= 1.0))
     throw OptionError("prior: the height prior's weight must be in [0, 1]");
   const auto hs = props::require(mesh, props::saliency, "prior");
+  if (!run_record(mesh, "prior").empty())
+    throw InputError("prior: meshsal.saliency already has a height prior in it (meshsal.run.prior); "
+                     "mix it into a map once");
   HeightPriorResult r;
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
   double hlo = lo, hhi = -lo;

@@ -17,12 +17,12 @@
 //
 // Reads and rewrites `meshsal.saliency` and stores `meshsal.run.prior`; the stages that write a
 // new map (smooth, the baselines) remove that record, so it is present exactly when the stored
-// map has the prior in it. Deterministic; no threads.
+// map has the prior in it. Deterministic; no threads. (The saliency stage can take the same prior
+// inside the chain instead: saliency.h's BackgroundPrior::Lowest and height_weight.)
 #pragma once
 
 #include <meshsal/geometry.h>  // UpAxis, height_map
 #include <meshsal/mesh.h>
-
 
 namespace meshsal {
 
@@ -37,7 +37,8 @@ struct HeightPriorResult {
 };
 
 /// Mixes the prior into `meshsal.saliency` (MissingPropertyError naming the smooth stage when the
-/// map is absent; InputError when it holds a non-finite value; OptionError unless 0 ≤ w ≤ 1).
+/// map is absent; InputError when it holds a non-finite value or already has a prior in it, i.e.
+/// `meshsal.run.prior` is present; OptionError unless 0 ≤ w ≤ 1).
 /// Stores `meshsal.run.prior`; keeps every other property.
 HeightPriorResult height_prior(Mesh& mesh, const HeightPriorOptions& options = {});
 
