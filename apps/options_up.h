@@ -15,8 +15,8 @@ namespace meshsal::cli {
 inline constexpr const char* kUpDescription = "The viewer's up axis in the file's coordinates (x, y, z, -x, -y, -z)";
 
 inline void add_up_option(CLI::App* group, UpAxis& up, const std::string& description = kUpDescription) {
-  std::map<std::string, UpAxis> axes{{"x", UpAxis::PosX},  {"y", UpAxis::PosY},  {"z", UpAxis::PosZ},
-                                     {"-x", UpAxis::NegX}, {"-y", UpAxis::NegY}, {"-z", UpAxis::NegZ}};
+  std::map<std::string, UpAxis> axes;
+  for (UpAxis a : kUpAxes) axes[up_axis_name(a)] = a;
   group->add_option("--up", up, description)
       ->transform(CLI::CheckedTransformer(axes, CLI::ignore_case).description(""))
       ->type_name("AXIS")

@@ -68,28 +68,10 @@ void k_rings(const Mesh& mesh, int k, std::vector<int>& start, std::vector<int>&
   for (auto& r : rings) ring.insert(ring.end(), r.begin(), r.end());
 }
 
-void minmax_normalise(std::vector<double>& v, const std::vector<char>& active, double* lo_out,
-                      double* hi_out) {
-  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-  for (std::size_t i = 0; i < v.size(); ++i)
-    if (active[i]) lo = std::min(lo, v[i]), hi = std::max(hi, v[i]);
-  if (!(hi >= lo)) lo = hi = 0.0;
-  if (lo_out) *lo_out = lo;
-  if (hi_out) *hi_out = hi;
-  const double range = hi - lo;
-  for (std::size_t i = 0; i < v.size(); ++i)
-    v[i] = (active[i] && range > 0.0) ? (v[i] - lo) / range : 0.0;
-}
-
-std::vector<char> in_face(const Mesh& mesh) {
-  std::vector<char> a(mesh.n_vertices(), 0);
-  for (auto v : mesh.vertices()) a[static_cast<std::size_t>(v.idx())] = !mesh.is_isolated(v);
-  return a;
-}
-
 void write_map(Mesh& mesh, const std::vector<double>& map) {
   const auto h = props::get_or_add(mesh, props::saliency);
   for (auto v : mesh.vertices()) mesh.property(h, v) = static_cast<float>(map[static_cast<std::size_t>(v.idx())]);
+  remove_run_record(mesh, "prior");  // a new map: no prior in it (prior.h)
 }
 
 double mean_abs(const std::vector<double>& h, const std::vector<char>& active) {
@@ -273,7 +255,6 @@ BaselineResult lee2005(Mesh& mesh, const Lee2005Options& o) {
       .result("min_value", r.min_value)
       .result("max_value", r.max_value);
   store_run_record(mesh, rec);
-  remove_run_record(mesh, "prior");  // a new map: no prior in it (prior.h)
   if (r.flat_scales == o.scales.size()) log_info("lee2005: no scale has contrast, the map is all 0");
   return r;
 }
@@ -293,7 +274,6 @@ BaselineResult curvature_saliency(Mesh& mesh) {
       .result("min_value", r.min_value)
       .result("max_value", r.max_value);
   store_run_record(mesh, rec);
-  remove_run_record(mesh, "prior");  // a new map: no prior in it (prior.h)
   return r;
 }
 

@@ -10,12 +10,9 @@
 namespace meshsal {
 
 UpAxis parse_up_axis(const std::string& name) {
-  if (name == "x" || name == "+x") return UpAxis::PosX;
-  if (name == "y" || name == "+y") return UpAxis::PosY;
-  if (name == "z" || name == "+z") return UpAxis::PosZ;
-  if (name == "-x") return UpAxis::NegX;
-  if (name == "-y") return UpAxis::NegY;
-  if (name == "-z") return UpAxis::NegZ;
+  const std::string bare = name.size() == 2 && name[0] == '+' ? name.substr(1) : name;
+  for (UpAxis a : kUpAxes)
+    if (bare == up_axis_name(a)) return a;
   throw OptionError("unknown up axis '" + name + "' (x, y, z, -x, -y, -z)");
 }
 
@@ -43,18 +40,30 @@ Vec3 up_vector(UpAxis axis) {
   return {0, 1, 0};
 }
 
-std::vector<double> height_map(const Mesh& mesh, UpAxis up) {
+std::vector<char> in_face(const Mesh& mesh) {
+  std::vector<char> a(mesh.n_vertices(), 0);
+  for (auto v : mesh.vertices()) a[static_cast<std::size_t>(v.idx())] = !mesh.is_isolated(v);
+  return a;
+}
+
+void minmax_normalise(std::vector<double>& v, const std::vector<char>& active, double* lo_out,
+                      double* hi_out) {
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (std::size_t i = 0; i < v.size(); ++i)
+    if (active[i]) lo = std::min(lo, v[i]), hi = std::max(hi, v[i]);
+  if (!(hi >= lo)) lo = hi = 0.0;
+  if (lo_out) *lo_out = lo;
+  if (hi_out) *hi_out = hi;
+  const double range = hi - lo;
+  for (std::size_t i = 0; i < v.size(); ++i)
+    v[i] = (active[i] && range > 0.0) ? (v[i] - lo) / range : 0.0;
+}
+
+std::vector<double> height_map(const Mesh& mesh, UpAxis up, double* lo, double* hi) {
   const Vec3 u = up_vector(up);
   std::vector<double> h(mesh.n_vertices(), 0.0);
-  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-  for (auto v : mesh.vertices()) {
-    if (mesh.is_isolated(v)) continue;
-    const double a = OpenMesh::dot(mesh.point(v), u);
-    lo = std::min(lo, a), hi = std::max(hi, a);
-  }
-  if (!(hi > lo)) return h;  // no face, or flat along the axis
-  for (auto v : mesh.vertices())
-    if (!mesh.is_isolated(v)) h[std::size_t(v.idx())] = (OpenMesh::dot(mesh.point(v), u) - lo) / (hi - lo);
+  for (auto v : mesh.vertices()) h[static_cast<std::size_t>(v.idx())] = OpenMesh::dot(mesh.point(v), u);
+  minmax_normalise(h, in_face(mesh), lo, hi);
   return h;
 }
 

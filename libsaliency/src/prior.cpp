@@ -18,19 +18,16 @@ HeightPriorResult height_prior(Mesh& mesh, const HeightPriorOptions& o) {
     throw InputError("prior: meshsal.saliency already has a height prior in it (meshsal.run.prior); "
                      "mix it into a map once");
   HeightPriorResult r;
+  const std::vector<double> h = height_map(mesh, o.up, &r.min_height, &r.max_height);
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-  double hlo = lo, hhi = -lo;
   for (auto v : mesh.vertices()) {
     const double s = mesh.property(hs, v);
     if (!std::isfinite(s))
       throw InputError("prior: meshsal.saliency is not finite at vertex " + std::to_string(v.idx()));
-    if (mesh.is_isolated(v)) continue;
-    const double a = OpenMesh::dot(mesh.point(v), up_vector(o.up));
-    lo = std::min(lo, s), hi = std::max(hi, s);
-    hlo = std::min(hlo, a), hhi = std::max(hhi, a);
+    if (!mesh.is_isolated(v)) lo = std::min(lo, s), hi = std::max(hi, s);
   }
-  if (hi >= lo) r.min_value = lo, r.max_value = hi, r.min_height = hlo, r.max_height = hhi;
-  const std::vector<double> h = height_map(mesh, o.up);
+  if (hi >= lo) r.min_value = lo, r.max_value = hi;
+  // (not minmax_normalise: a vertex without a face keeps its clamped share of the map)
   const double range = hi - lo;
   for (auto v : mesh.vertices()) {
     const double s = mesh.property(hs, v);

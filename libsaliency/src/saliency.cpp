@@ -393,26 +393,24 @@ PatchSetup patch_setup(const Mesh& mesh, const SaliencyOptions& o, SaliencyResul
   for (int p = 0; p < n; ++p)
     for (std::size_t k = 0; k < dim; ++k) z[p * dim + k] /= count[p];
 
-  // Beyond the paper: each patch's mean |H|·ρ, for the curvature component and the flattest prior.
-  std::vector<double> patch_curvature;
+  // The mean over each patch's vertices of a per-vertex value.
+  auto patch_mean = [&](const std::vector<double>& value) {
+    std::vector<double> mean(static_cast<std::size_t>(n), 0.0);
+    for (auto v : mesh.vertices())
+      if (dense[v.idx()] >= 0) mean[dense[v.idx()]] += value[v.idx()];
+    for (int p = 0; p < n; ++p) mean[p] /= count[p];
+    return mean;
+  };
+  // Beyond the paper: each patch's mean |H|·ρ, for the curvature component and the flattest prior,
+  // and its mean height along `up`, for the height component and the lowest prior.
+  std::vector<double> patch_curvature, patch_height;
   if (o.curvature_weight > 0.0 || o.background == BackgroundPrior::Flattest) {
-    const std::vector<double> h = mean_curvature(mesh);
+    std::vector<double> h = mean_curvature(mesh);
     const double rho = 0.015 * mesh_scale(mesh);
-    patch_curvature.assign(static_cast<std::size_t>(n), 0.0);
-    for (auto v : mesh.vertices())
-      if (dense[v.idx()] >= 0) patch_curvature[dense[v.idx()]] += std::abs(h[v.idx()]) * rho;
-    for (int p = 0; p < n; ++p) patch_curvature[p] /= count[p];
+    for (double& x : h) x = std::abs(x) * rho;
+    patch_curvature = patch_mean(h);
   }
-  // Beyond the paper: each patch's mean height along `up`, for the height component and the
-  // lowest prior.
-  std::vector<double> patch_height;
-  if (o.height_weight > 0.0 || o.background == BackgroundPrior::Lowest) {
-    const std::vector<double> h = height_map(mesh, o.up);
-    patch_height.assign(static_cast<std::size_t>(n), 0.0);
-    for (auto v : mesh.vertices())
-      if (dense[v.idx()] >= 0) patch_height[dense[v.idx()]] += h[v.idx()];
-    for (int p = 0; p < n; ++p) patch_height[p] /= count[p];
-  }
+  if (o.height_weight > 0.0 || o.background == BackgroundPrior::Lowest) patch_height = patch_mean(height_map(mesh, o.up));
   // One more descriptor component per patch: weight × value[p].
   auto append_component = [&](double weight, const std::vector<double>& value) {
     std::vector<double> extended(static_cast<std::size_t>(n) * (dim + 1));

@@ -10,6 +10,8 @@ namespace meshsal {
 
 /// A direction of the file's coordinates that points up for the viewer (render, prior.h).
 enum class UpAxis { PosX, PosY, PosZ, NegX, NegY, NegZ };
+inline constexpr UpAxis kUpAxes[] = {UpAxis::PosX, UpAxis::PosY, UpAxis::PosZ,
+                                     UpAxis::NegX, UpAxis::NegY, UpAxis::NegZ};
 
 /// Parses "x", "y", "z", "-x", "-y", "-z" (also "+x"...); throws OptionError otherwise.
 UpAxis parse_up_axis(const std::string& name);
@@ -19,8 +21,16 @@ const char* up_axis_name(UpAxis axis);
 Vec3 up_vector(UpAxis axis);
 /// Per mesh vertex: its height along the axis, (⟨p, up⟩ − min) / (max − min) with min and max over
 /// the vertices that belong to a face; 0 for vertices without a face, and everywhere when the mesh
-/// is flat along the axis or has no face. Invariant to translation and scale.
-std::vector<double> height_map(const Mesh& mesh, UpAxis up);
+/// is flat along the axis or has no face. Invariant to translation and scale. `lo`/`hi` (optional)
+/// receive min and max (0 without a face).
+std::vector<double> height_map(const Mesh& mesh, UpAxis up, double* lo = nullptr, double* hi = nullptr);
+
+/// Per mesh vertex: 1 when it belongs to a face, else 0.
+std::vector<char> in_face(const Mesh& mesh);
+/// Maps the active entries of `v` onto [0,1] by their range (all 0 when it is constant) and sets
+/// the others to 0; `lo`/`hi` (optional) receive the range (0 when nothing is active).
+void minmax_normalise(std::vector<double>& v, const std::vector<char>& active, double* lo = nullptr,
+                      double* hi = nullptr);
 
 /// The mesh's scale: the diagonal of its bounding box in its principal axes (eigenvectors of the
 /// covariance of the vertices that belong to a face; all vertices if none does). Unlike the
