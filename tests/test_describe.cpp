@@ -132,23 +132,75 @@ TEST_CASE("every vertex of a finely tessellated sphere gets (nearly) the same de
   CHECK(double(close) / double(nv) >= 0.97);
 }
 
-TEST_CASE("descriptors do not change when the mesh is rotated, translated and scaled") {
-  std::string path = shared_mesh("psb_181_hand.off");
-  if (path.empty()) path = bundled_mesh();
-  Mesh m;
-  read_mesh(path, m);
+namespace {
+// Descriptors of `m` against those of two rotated, translated and scaled copies: the fraction of
+// vertices whose 25 moduli all agree within 1e-5, and the largest difference.
+void check_rigid_invariance(const Mesh& m) {
   const DescribeOptions opt;
   const auto d0 = zernike_descriptors(m, opt);
   const int n = zernike_count(opt.order);
   for (unsigned seed : {1u, 2u}) {
     const Mesh t = transformed(m, seed, seed == 1 ? 3.7 : 0.021, Vec3(10, -4, 2.5));
     const auto d1 = zernike_descriptors(t, opt);
-    // The frame turns with the mesh, so only rounding differs: float heights, lines through a
-    // shared edge, and a vertex at distance ~r that enters or leaves the neighbourhood (a cell
-    // then switches between a hit and the no-hit height). Measured: >= 99.8 % within 1e-5.
     std::size_t close = 0;
-    for (std::size_t v = 0; v < m.n_vertices(); ++v) close += max_abs_diff(d0, d1, v, n) <= 1e-5;
-    CHECK(double(close) / double(m.n_vertices()) >= 0.995);
+    double worst = 0;
+    for (std::size_t v = 0; v < m.n_vertices(); ++v) {
+      const double d = max_abs_diff(d0, d1, v, n);
+      close += d <= 1e-5;
+      worst = std::max(worst, d);
+    }
+    // The frame turns with the mesh (its axis comes from an edge, or for an isolated vertex from
+    // the lowest-indexed corner of its candidate faces) and the candidate faces do not depend on
+    // the frame or on how the vertices are grouped, so only float rounding differs. Rounding can
+    // still flip a discrete choice (a line through a shared edge, two hits at equal |t|), which
+    // moves a modulus by ~1e-5 at most. Measured on every mesh in ../shared/data/meshes and the
+    // bunny: all vertices within 1e-5 but 2 of fandisk's 6 475 (2.1e-5).
+    INFO("vertices within 1e-5: " << close << " of " << m.n_vertices() << ", largest difference " << worst);
+    CHECK(double(close) / double(m.n_vertices()) >= 0.999);
+    CHECK(worst <= 1e-4);
+  }
+}
+}  // namespace
+
+TEST_CASE("descriptors do not change when the bundled bunny is rotated, translated and scaled") {
+  // a coarse mesh (edges about as long as r): many faces count as large ones
+  Mesh m;
+  read_mesh(bundled_mesh(), m);
+  check_rigid_invariance(m);
+}
+
+TEST_CASE("descriptors do not change when real meshes are rotated, translated and scaled") {
+  for (const char* name : {"psb_181_hand.off", "fandisk.obj", "stanford_bunny.obj"}) {
+    const std::string path = shared_mesh(name);
+    MESHSAL_REQUIRE_DATA(path);
+    INFO(name);
+    Mesh m;
+    read_mesh(path, m);
+    check_rigid_invariance(m);  // stanford_bunny: 1 113 isolated vertices
+  }
+}
+
+TEST_CASE("an isolated vertex's descriptor turns with the mesh") {
+  // a bumpy grid and isolated vertices just above it: their frame comes from the nearby surface
+  Mesh m = plane_grid(24);
+  for (auto v : m.vertices()) {
+    Vec3 p = m.point(v);
+    p[2] = 0.05 * std::sin(9 * p[0]) * std::cos(7 * p[1]);
+    m.set_point(v, p);
+  }
+  std::vector<Mesh::VertexHandle> iso;
+  for (double x : {0.31, 0.52, 0.77}) iso.push_back(m.add_vertex(Vec3(x, 0.43, 0.08)));
+  DescribeOptions opt;
+  opt.absolute_radius = 0.1;
+  const int n = zernike_count(opt.order);
+  const auto d0 = zernike_descriptors(m, opt);
+  const Mesh t = transformed(m, 3u, 2.0, Vec3(1, 2, 3));
+  DescribeOptions topt = opt;
+  topt.absolute_radius = 0.2;  // the copy is scaled by 2
+  const auto d1 = zernike_descriptors(t, topt);
+  for (auto v : iso) {
+    CHECK(d0[std::size_t(v.idx()) * n + 2] > 1e-3f);  // it sees the bumps
+    CHECK(max_abs_diff(d0, d1, std::size_t(v.idx()), n) <= 1e-5);
   }
 }
 

@@ -96,8 +96,9 @@ void check_options(const DescribeOptions& o) {
 
 // An in-plane axis that turns with the mesh: the tangential part of the edge to the vertex's
 // lowest-indexed neighbour (so the descriptor of a rotated copy is computed on the same grid);
-// a fixed axis when no edge has a tangential part.
-Vec3 tangent_axis(const Mesh& mesh, Mesh::VertexHandle v, const Vec3& n) {
+// for a vertex without such an edge (isolated), `fallback` (the caller's axis that turns with the
+// mesh, when it has one: non-zero); a fixed axis when neither exists.
+Vec3 tangent_axis(const Mesh& mesh, Mesh::VertexHandle v, const Vec3& n, const Vec3& fallback) {
   Vec3 best(0, 0, 0);
   int best_idx = std::numeric_limits<int>::max();
   const Vec3& p = mesh.point(v);
@@ -111,6 +112,7 @@ Vec3 tangent_axis(const Mesh& mesh, Mesh::VertexHandle v, const Vec3& n) {
     }
   }
   if (best_idx != std::numeric_limits<int>::max()) return best;
+  if (fallback.sqrnorm() > 0) return fallback;
   Vec3 a = std::abs(n[0]) < 0.9 ? Vec3(1, 0, 0) : Vec3(0, 1, 0);
   a -= OpenMesh::dot(a, n) * n;
   return a.normalized();
@@ -388,6 +390,12 @@ std::vector<float> zernike_descriptors(const Mesh& mesh, const DescribeOptions& 
     }
     std::vector<int>().swap(vf), std::vector<int>().swap(vf_start);
   }
+  // Large faces are gathered from the BVH only, and tested by their distance to the vertex. Found
+  // through a nearby vertex they would land among the small faces, whose test is "a corner within
+  // R", and which faces a vertex sees would depend on how the (axis-aligned) grouping below
+  // cut the mesh: on the bundled bunny 6 % of the descriptors changed under a rotation.
+  std::vector<unsigned char> g_large(nf, 0);
+  for (int f : large) g_large[face_rank[f]] = 1;
 
   // Vertices are processed by grid cell (side R/4): the members of a cell share one gathering of
   // the vertices within R + (cell radius) and of their faces, kept in compact local arrays in
@@ -439,13 +447,14 @@ std::vector<float> zernike_descriptors(const Mesh& mesh, const DescribeOptions& 
         int* __restrict vstamp = ws.vstamp.data();
         int* __restrict fstamp = ws.fstamp.data();
         int* __restrict local = ws.local.data();
+        const unsigned char* __restrict large_face = g_large.data();
         int n_lv = static_cast<int>(n_near);
         std::size_t n_lf = 0;
         for (std::size_t k = 0; k < n_near; ++k) {
           const int u = lv[k];
           for (int j = g_vf_start[u]; j < g_vf_start[u + 1]; ++j) {
             const int f = g_vf[j];
-            if (fstamp[f] == stamp) continue;
+            if (fstamp[f] == stamp || large_face[f]) continue;
             fstamp[f] = stamp;
             for (int a = 0; a < 3; ++a) {
               const int w = g_tris[3 * f + a];
@@ -492,6 +501,8 @@ std::vector<float> zernike_descriptors(const Mesh& mesh, const DescribeOptions& 
         };
 
         Vec3 n = normals[vi];
+        Vec3 fallback(0, 0, 0);
+        int fallback_vertex = std::numeric_limits<int>::max();
         if (n.sqrnorm() == 0) {  // isolated or zero-area fan: the nearby surface's normal
 #pragma omp simd
           for (std::size_t k = 0; k < nl; ++k) {
@@ -507,14 +518,23 @@ std::vector<float> zernike_descriptors(const Mesh& mesh, const DescribeOptions& 
               const Vec3 p0(lx[t[0]], ly[t[0]], lz[t[0]]), p1(lx[t[1]], ly[t[1]], lz[t[1]]),
                   p2(lx[t[2]], ly[t[2]], lz[t[2]]);
               sum += OpenMesh::cross(p1 - p0, p2 - p0);
+              for (int a = 0; a < 3; ++a)  // the candidates' lowest-indexed corner sets the axis
+                fallback_vertex = std::min(fallback_vertex, order[local_vertices[static_cast<std::size_t>(t[a])]]);
             }
           }
           if (sum.norm() > 0) n = sum.normalized();
+          if (n.sqrnorm() > 0 && fallback_vertex != std::numeric_limits<int>::max()) {
+            // the tangential part of the direction to that corner: it turns with the mesh (a fixed
+            // world axis would not, and the grid's cells would fall elsewhere on a rotated copy)
+            Vec3 d = pts[fallback_vertex] - c;
+            d -= OpenMesh::dot(d, n) * n;
+            if (d.norm() > 1e-12 * (pts[fallback_vertex] - c).norm() && d.norm() > 0) fallback = d.normalized();
+          }
         }
         float* dst = &out[static_cast<std::size_t>(vi) * nm];
         std::fill(ws.best_abs.begin(), ws.best_abs.end(), std::numeric_limits<float>::infinity());
         if (n.sqrnorm() > 0) {
-          const Vec3 xa = tangent_axis(mesh, Mesh::VertexHandle(vi), n), ya = OpenMesh::cross(n, xa);
+          const Vec3 xa = tangent_axis(mesh, Mesh::VertexHandle(vi), n, fallback), ya = OpenMesh::cross(n, xa);
           // projections in cell units (cell i's centre at u = i) and heights in units of R
           const float xs0 = float(xa[0] / s), xs1 = float(xa[1] / s), xs2 = float(xa[2] / s);
           const float ys0 = float(ya[0] / s), ys1 = float(ya[1] / s), ys2 = float(ya[2] / s);
