@@ -1,4 +1,5 @@
-// meshsal-eval: agreement of saliency maps with a per-vertex ground truth (meshsal/metrics.h).
+// meshsal-eval: agreement of saliency maps with a per-vertex ground truth (meshsal/metrics.h) and
+// the evaluation protocol (meshsal/evaluation.h).
 //   meshsal-eval MAP GT [--mesh MESH] [--property NAME]
 //       MAP: .om (`meshsal.saliency` or --property, in the input file's vertex order), .ply
 //       (per-vertex `quality`) or .txt (one value per line). GT: .txt, `nan` = no value.
@@ -7,6 +8,10 @@
 //       every DIR/meshes/<name>.obj against DIR/per_vertex/<name>_fixation_time.txt: the map of
 //       the chosen method (with the stages' flags, and the height prior when W > 0), one row per
 //       mesh and the means.
+//   meshsal-eval --featurepoints FP --meshes MESHES [method and stage flags]
+//       the map's percentile at the PSB feature points and their share in its top 20 %.
+//   meshsal-eval --dataset DIR --folds K --candidates FILE [--featurepoints FP --meshes MESHES]
+//       cross-validation by mesh over the option sets of FILE (one a line).
 // Scores go to stdout as a text table; CSV/JSON files hold no timings (same bytes every run).
 #include "cli.h"
 
@@ -20,6 +25,7 @@
 #include <meshsal/baselines.h>
 #include <meshsal/describe.h>
 #include <meshsal/error.h>
+#include <meshsal/evaluation.h>
 #include <meshsal/export.h>
 #include <meshsal/io.h>
 #include <meshsal/log.h>
@@ -243,8 +249,9 @@ const std::vector<std::string> kScoreCols{"LCC", "LCC area", "AUC", "NSS", "KLD"
 
 std::vector<double> score_values(const MetricScores& s) { return {s.lcc, s.lcc_weighted, s.auc, s.nss, s.kld}; }
 
-// ---- dataset mode ------------------------------------------------------------------------------
+// ---- option sets -------------------------------------------------------------------------------
 
+/// The method and stage flags, bound here; `method_settings` turns them into the library's.
 struct Settings {
   cli::Method method = cli::Method::Meshsal;
   DescribeOptions describe;
@@ -253,215 +260,118 @@ struct Settings {
   SmoothOptions smooth;
   Lee2005Options lee;
   cli::PriorFlags prior;
-  MetricOptions metrics;
-  std::string cache;
-  std::string cache_key;  // the describe and segment flags given, and the version (see below)
-  std::vector<std::string> only;
-  bool diagnose = false;
 };
 
-/// The cache file's key: FNV-1a of the meshsal version, the describe and segment flags given on
-/// the command line (the rest are the version's defaults) and the input file's size, in hex. A
-/// run with other describe or segment flags, another version or another input gets another file.
-std::string cache_key(const std::string& flags, const std::string& obj) {
-  std::uint64_t h = 1469598103934665603ull;
-  auto mix = [&h](const std::string& t) {
-    for (unsigned char c : t) h = (h ^ c) * 1099511628211ull;
-    h = (h ^ 0xffu) * 1099511628211ull;  // field separator
-  };
-  mix(version());
-  mix(flags);
-  std::error_code ec;
-  mix(std::to_string(fs::file_size(obj, ec)));
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-  return buf;
+/// The stage groups (describe, segment, saliency, smooth, lee2005, prior, --up): the command line
+/// and every --candidates line are parsed with these same groups.
+void add_stage_options(CLI::App& app, Settings& s) {
+  cli::add_describe_options(app, s.describe);
+  cli::add_segment_options(app, s.segment);
+  cli::add_saliency_options(app, s.saliency);
+  cli::add_smooth_options(app, s.smooth);
+  cli::add_lee2005_options(app, s.lee);
+  cli::add_prior_options(app, s.prior);
+  cli::add_up_option(&app, s.prior.up);
 }
 
-/// describe + segment, or the cached result of an earlier run with the same key.
-void describe_and_segment(Mesh& mesh, const std::string& obj, const std::string& name, const Settings& s) {
-  std::string cached;
-  if (!s.cache.empty()) {
-    cached = (fs::path(s.cache) / (name + "." + cache_key(s.cache_key, obj) + ".segment.om")).string();
-    if (fs::exists(cached)) {
-      read_mesh(cached, mesh);
-      return;
+/// The describe and segment flags as typed ("--radius=0.005,;"), for the cache key's salt.
+std::string typed_flags(const CLI::App& app) {
+  std::string key;
+  for (const char* group : {"describe", "segment"})
+    for (const CLI::Option* opt : app.get_option_group(group)->get_options()) {
+      if (!opt->count()) continue;
+      key += opt->get_name() + "=";
+      for (const std::string& v : opt->results()) key += v + ",";
+      key += ";";
     }
-  }
-  read_mesh(obj, mesh);
-  describe(mesh, s.describe);
-  segment(mesh, s.segment);
-  if (!cached.empty()) {
-    keep_all_properties(mesh);
-    write_mesh(mesh, cached);
-  }
+  return key;
 }
 
-/// Diagnostic maps of the meshsal pipeline (per input vertex), for `--diagnose`.
-std::vector<std::pair<std::string, std::vector<double>>> diagnostic_maps(const Mesh& mesh,
-                                                                         const std::vector<double>& gt,
-                                                                         UpAxis up) {
-  std::vector<std::pair<std::string, std::vector<double>>> maps;
-  const std::size_t n = source_vertex_count(mesh);
-  // Descriptor distinctiveness: ‖z_v − mean z‖ per vertex and of its patch's mean descriptor.
-  const auto hz = props::require(mesh, props::zernike, "eval");
-  const auto hp = props::require(mesh, props::patch, "eval");
-  std::size_t dim = 0;
-  for (std::size_t i = 0; i < n && !dim; ++i) dim = mesh.property(hz, Mesh::VertexHandle(int(i))).size();
-  std::vector<double> mean(dim, 0.0);
-  std::size_t cnt = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const auto& z = mesh.property(hz, Mesh::VertexHandle(int(i)));
-    if (z.size() != dim) continue;
-    for (std::size_t k = 0; k < dim; ++k) mean[k] += z[k];
-    ++cnt;
-  }
-  for (double& m : mean) m /= double(std::max<std::size_t>(cnt, 1));
-  std::vector<double> dv(n, 0.0);
-  int np = 0;
-  for (std::size_t i = 0; i < n; ++i) np = std::max(np, mesh.property(hp, Mesh::VertexHandle(int(i))) + 1);
-  std::vector<double> pz(std::size_t(np) * dim, 0.0), pcount(std::size_t(np), 0.0), pgt(std::size_t(np), 0.0),
-      pgtn(std::size_t(np), 0.0);
-  for (std::size_t i = 0; i < n; ++i) {
-    const auto& z = mesh.property(hz, Mesh::VertexHandle(int(i)));
-    const int p = mesh.property(hp, Mesh::VertexHandle(int(i)));
-    if (z.size() != dim) continue;
-    double d = 0;
-    for (std::size_t k = 0; k < dim; ++k) d += (z[k] - mean[k]) * (z[k] - mean[k]);
-    dv[i] = std::sqrt(d);
-    if (p < 0) continue;
-    for (std::size_t k = 0; k < dim; ++k) pz[std::size_t(p) * dim + k] += z[k];
-    pcount[std::size_t(p)] += 1;
-    if (!std::isnan(gt[i])) pgt[std::size_t(p)] += gt[i], pgtn[std::size_t(p)] += 1;
-  }
-  std::vector<double> pd(std::size_t(np), 0.0);
-  for (int p = 0; p < np; ++p) {
-    double d = 0;
-    for (std::size_t k = 0; k < dim; ++k) {
-      const double z = pcount[std::size_t(p)] > 0 ? pz[std::size_t(p) * dim + k] / pcount[std::size_t(p)] : 0.0;
-      d += (z - mean[k]) * (z - mean[k]);
+MethodSettings method_settings(const Settings& s, const std::string& salt) {
+  MethodSettings m;
+  m.method = s.method == cli::Method::Lee2005     ? SaliencyMethod::Lee2005
+             : s.method == cli::Method::Curvature ? SaliencyMethod::Curvature
+                                                  : SaliencyMethod::Meshsal;
+  m.describe = s.describe;
+  m.segment = s.segment;
+  m.saliency = s.saliency;
+  m.saliency.up = s.prior.up;  // the one --up
+  m.smooth = s.smooth;
+  m.lee = s.lee;
+  m.prior = {s.prior.enabled() ? s.prior.weight : 0.0, s.prior.up};
+  m.cache_salt = salt;
+  return m;
+}
+
+struct Candidate {
+  std::size_t line = 0;  ///< 1-based line of the --candidates file
+  std::string text;      ///< the line, trimmed
+  MethodSettings settings;
+};
+
+/// The --candidates file: one option set a line (method and stage flags, parsed with the same
+/// groups as the command line, starting from the command line's values); empty lines and lines
+/// starting with '#' are skipped. A bad line is an OptionError naming it.
+std::vector<Candidate> read_candidates(const std::string& path, const Settings& base, const std::string& base_salt) {
+  std::ifstream in(path);
+  if (!in) throw IOError("cannot open --candidates " + path);
+  std::vector<Candidate> out;
+  std::string line;
+  for (std::size_t no = 1; std::getline(in, line); ++no) {
+    const std::size_t a = line.find_first_not_of(" \t\r"), b = line.find_last_not_of(" \t\r");
+    if (a == std::string::npos || line[a] == '#') continue;
+    const std::string text = line.substr(a, b - a + 1);
+    Settings s = base;
+    CLI::App p{"candidate", "candidate"};
+    p.set_help_flag();
+    cli::add_method_option(p, s.method);
+    add_stage_options(p, s);
+    try {
+      p.parse(text, false);
+    } catch (const CLI::ParseError& e) {
+      throw OptionError("--candidates " + path + " line " + std::to_string(no) + ": " + cli::usage_message(e));
     }
-    pd[std::size_t(p)] = std::sqrt(d);
+    out.push_back({no, text, method_settings(s, base_salt + "|" + typed_flags(p))});
   }
-  std::vector<double> dp(n, 0.0), oracle(n, 0.0);
-  for (std::size_t i = 0; i < n; ++i) {
-    const int p = mesh.property(hp, Mesh::VertexHandle(int(i)));
-    if (p < 0) continue;
-    dp[i] = pd[std::size_t(p)];
-    oracle[i] = pgtn[std::size_t(p)] > 0 ? pgt[std::size_t(p)] / pgtn[std::size_t(p)] : 0.0;
-  }
-  maps.emplace_back("zernike distinctiveness (vertex)", dv);
-  maps.emplace_back("zernike distinctiveness (patch)", dp);
-  maps.emplace_back("S_b (background pass)", source_values(mesh, props::saliency_background.name));
-  maps.emplace_back("S_f (before smoothing)", source_values(mesh, props::saliency_foreground.name));
-  maps.emplace_back("final (smoothed)", source_values(mesh, props::saliency.name));
-  maps.emplace_back("oracle: patch mean of GT", oracle);
-  // The viewing prior alone (prior.h): vertices 0..n-1 are the input file's, in order.
-  std::vector<double> height = height_map(mesh, up);
-  height.resize(n);
-  maps.emplace_back(std::string("height along ") + up_axis_name(up), height);
-  return maps;
+  if (out.empty()) throw OptionError("--candidates " + path + ": no option set (every line is empty or a comment)");
+  return out;
 }
 
-void run_dataset(const std::string& dir, const Settings& s, const std::string& csv, const std::string& json) {
-  const fs::path meshes = fs::path(dir) / "meshes", pv = fs::path(dir) / "per_vertex";
-  if (!fs::is_directory(meshes) || !fs::is_directory(pv))
-    throw IOError("--dataset " + dir + " has no meshes/ and per_vertex/ folders");
-  std::vector<std::string> names;
-  for (auto& e : fs::directory_iterator(meshes))
-    if (e.path().extension() == ".obj") names.push_back(e.path().stem().string());
-  std::sort(names.begin(), names.end());
-  if (!s.only.empty()) {
-    for (auto& o : s.only)
-      if (std::find(names.begin(), names.end(), o) == names.end())
-        throw InputError("--only " + o + ": no meshes/" + o + ".obj in " + dir);
-    names = s.only;
-  }
-  if (names.empty()) throw InputError("--dataset " + dir + ": no meshes/*.obj");
-  if (!s.cache.empty()) fs::create_directories(s.cache);
+std::string method_title(const MethodSettings& s) {
+  std::ostringstream title;
+  title << "method " << saliency_method_name(s.method);
+  if (s.method == SaliencyMethod::Meshsal) title << ", sigma2 = " << s.saliency.sigma2;
+  if (s.prior.weight > 0.0) title << ", height prior " << s.prior.weight << " along " << up_axis_name(s.prior.up);
+  return title.str();
+}
 
+std::string json_string(const std::string& t) {
+  std::string o = "\"";
+  for (char c : t) {
+    if (c == '"' || c == '\\') o += '\\';
+    o += c;
+  }
+  return o + "\"";
+}
+
+// ---- dataset mode ------------------------------------------------------------------------------
+
+void run_dataset(const std::string& dir, const std::vector<std::string>& only, const MethodSettings& s,
+                 const EvaluationOptions& eo, const std::string& csv, const std::string& json) {
+  const std::vector<GazeItem> items = gaze_dataset(dir, only);
+  const std::vector<MeshEvaluation> evals = evaluate_gaze(items, s, eo);
   std::vector<Row> rows;
   std::vector<std::string> diag_cols;
   std::vector<Row> diag_lcc, diag_auc, seeds;
-  for (std::size_t t = 0; t < names.size(); ++t) {
-    const std::string& name = names[t];
-    const std::string obj = (meshes / (name + ".obj")).string();
-    const std::string gtp = (pv / (name + "_fixation_time.txt")).string();
-    Timer timer;
-    const std::vector<double> gt = read_values_txt(gtp);
-    Mesh mesh;
-    try {
-      if (s.method == cli::Method::Meshsal) {
-        describe_and_segment(mesh, obj, name, s);
-        saliency(mesh, s.saliency);
-        smooth(mesh, s.smooth);
-      } else {
-        read_mesh(obj, mesh);
-        if (s.method == cli::Method::Lee2005) lee2005(mesh, s.lee);
-        else curvature_saliency(mesh);
-      }
-      if (s.prior.enabled()) height_prior(mesh, s.prior.options());
-    } catch (const SolverError& e) {
-      // A numerical failure of one mesh's map is a result (reported as "failed"), not the end of
-      // the study; bad files still stop the run.
-      log_warning(name + ": the map could not be computed (" + e.what() + "); its row is 'failed'");
-      rows.push_back({name, gt.size(), std::vector<double>(kScoreCols.size(), kNaN), true});
-      continue;
-    }
-    const std::vector<double> map = source_values(mesh, props::saliency.name);
-    const std::vector<double> areas = vertex_areas(mesh);
-    MetricScores sc;
-    try {
-      sc = score(map, gt, &areas, s.metrics);
-    } catch (const InputError& e) {
-      throw InputError(name + ": " + e.what());
-    }
-    rows.push_back({name, map.size(), score_values(sc), false});
-    std::ostringstream msg;
-    msg << "[" << t + 1 << "/" << names.size() << "] " << name << " (" << map.size() << " vertices, "
-        << cli::method_name(s.method) << "): LCC " << num(sc.lcc) << ", AUC " << num(sc.auc) << ", "
-        << num(timer.seconds(), 1) << " s";
-    log_info(msg.str());
-    if (s.diagnose && s.method == cli::Method::Meshsal) {
-      const auto maps = diagnostic_maps(mesh, gt, s.prior.up);
-      diag_cols.clear();
-      Row rl{name, map.size(), {}, false}, ra{name, map.size(), {}, false};
-      for (auto& [label, m] : maps) {
-        diag_cols.push_back(label);
-        const MetricScores d = score(m, gt, nullptr, s.metrics);
-        rl.values.push_back(d.lcc), ra.values.push_back(d.auc);
-      }
-      diag_lcc.push_back(rl), diag_auc.push_back(ra);
-      // Seeds: mean GT over the background / foreground seed vertices relative to the mean GT,
-      // and the fraction of them among the AUC positives (20 % by chance).
-      const std::vector<double> flags = source_values(mesh, props::seed.name);
-      std::vector<double> finite_gt;
-      for (double g : gt)
-        if (!std::isnan(g)) finite_gt.push_back(g);
-      std::vector<double> sorted = finite_gt;
-      const std::size_t k = std::size_t(std::ceil(s.metrics.positive_fraction * double(sorted.size())));
-      std::nth_element(sorted.begin(), sorted.begin() + std::ptrdiff_t(k - 1), sorted.end(), std::greater<double>());
-      const double thr = sorted[k - 1];
-      double all = 0;
-      for (double g : finite_gt) all += g;
-      all /= double(finite_gt.size());
-      Row rs{name, map.size(), {}, false};
-      for (int bit : {1, 2}) {
-        double sum = 0, pos = 0, c = 0;
-        for (std::size_t i = 0; i < gt.size(); ++i)
-          if (!std::isnan(gt[i]) && (int(flags[i]) & bit)) sum += gt[i], pos += gt[i] >= thr, c += 1;
-        rs.values.push_back(c ? (sum / c) / all : kNaN);
-        rs.values.push_back(c ? pos / c : kNaN);
-        rs.values.push_back(c / double(finite_gt.size()));
-      }
-      seeds.push_back(rs);
-    }
+  for (const MeshEvaluation& e : evals) {
+    rows.push_back({e.name, e.vertices, score_values(e.scores), e.failed});
+    if (!e.diagnosed) continue;
+    diag_cols = e.diagnosis.labels;
+    diag_lcc.push_back({e.name, e.vertices, e.diagnosis.lcc, false});
+    diag_auc.push_back({e.name, e.vertices, e.diagnosis.auc, false});
+    seeds.push_back({e.name, e.vertices, {e.diagnosis.seeds.begin(), e.diagnosis.seeds.end()}, false});
   }
-  std::ostringstream title;
-  title << "method " << cli::method_name(s.method);
-  if (s.method == cli::Method::Meshsal) title << ", sigma2 = " << s.saliency.sigma2;
-  if (s.prior.enabled()) title << ", height prior " << s.prior.weight << " along " << up_axis_name(s.prior.up);
-  print_table(std::cout, title.str(), kScoreCols, rows);
+  print_table(std::cout, method_title(s), kScoreCols, rows);
   if (!diag_lcc.empty()) {
     print_table(std::cout, "diagnostic maps: LCC", diag_cols, diag_lcc);
     print_table(std::cout, "diagnostic maps: AUC", diag_cols, diag_auc);
@@ -487,9 +397,9 @@ void run_dataset(const std::string& dir, const Settings& s, const std::string& c
   if (!json.empty()) {
     write_atomically(json, [&](std::ostream& out) {
       const char* keys[] = {"lcc", "lcc_area", "auc", "nss", "kld"};
-      out << "{\n  \"method\": \"" << cli::method_name(s.method) << "\",\n";
-      if (s.method == cli::Method::Meshsal) out << "  \"sigma2\": " << json_num(s.saliency.sigma2) << ",\n";
-      if (s.prior.enabled())
+      out << "{\n  \"method\": \"" << saliency_method_name(s.method) << "\",\n";
+      if (s.method == SaliencyMethod::Meshsal) out << "  \"sigma2\": " << json_num(s.saliency.sigma2) << ",\n";
+      if (s.prior.weight > 0.0)
         out << "  \"height_prior\": " << json_num(s.prior.weight) << ",\n  \"up_axis\": \"" << up_axis_name(s.prior.up)
             << "\",\n";
       out << "  \"meshes\": [\n";
@@ -506,16 +416,241 @@ void run_dataset(const std::string& dir, const Settings& s, const std::string& c
   }
 }
 
+// ---- feature points ----------------------------------------------------------------------------
+
+double fp_mean(const std::vector<FeaturePointEvaluation>& ev, bool top) {
+  std::vector<double> v;
+  for (auto& e : ev) v.push_back(top ? e.scores.top_share : e.scores.percentile);
+  double s = 0;
+  std::size_t k = 0;
+  for (double x : v)
+    if (!std::isnan(x)) s += x, ++k;
+  return k ? s / double(k) : kNaN;
+}
+
+void run_featurepoints(const std::vector<FeaturePointItem>& items, const MethodSettings& s, const EvaluationOptions& eo,
+                       const std::string& csv, const std::string& json) {
+  const std::vector<FeaturePointEvaluation> ev = evaluate_feature_points(items, s, eo);
+  std::cout << "feature points: " << method_title(s)
+            << " (percentile: share of the mesh's vertices below the point's vertex, ties half, averaged over "
+               "the points; top 20 %: share of the points whose vertex is in the map's top 20 %, ties at the "
+               "threshold included)\n\n";
+  std::cout << "| mesh | vertices | points | percentile | top 20 % | points off their vertex |\n"
+               "|---|---|---|---|---|---|\n";
+  for (auto& e : ev) {
+    std::cout << "| " << e.name << " | " << e.vertices << " | " << e.scores.points << " | "
+              << (e.failed ? "failed" : num(e.scores.percentile)) << " | "
+              << (e.failed ? "failed" : num(e.scores.top_share)) << " | " << e.misplaced << " |\n";
+  }
+  std::cout << "| **mean** (over the meshes) | | | **" << num(fp_mean(ev, false)) << "** | **" << num(fp_mean(ev, true))
+            << "** | |\n\n";
+  if (!csv.empty())
+    write_atomically(csv, [&](std::ostream& out) {
+      out << "mesh,vertices,points,percentile,top_share,misplaced\n";
+      for (auto& e : ev)
+        out << e.name << "," << e.vertices << "," << e.scores.points << ","
+            << (e.failed ? std::string("failed") : csv_num(e.scores.percentile)) << ","
+            << (e.failed ? std::string("failed") : csv_num(e.scores.top_share)) << "," << e.misplaced << "\n";
+      out << "mean,,," << csv_num(fp_mean(ev, false)) << "," << csv_num(fp_mean(ev, true)) << ",\n";
+    });
+  if (!json.empty())
+    write_atomically(json, [&](std::ostream& out) {
+      out << "{\n  \"method\": \"" << saliency_method_name(s.method) << "\",\n  \"feature_points\": [\n";
+      for (std::size_t i = 0; i < ev.size(); ++i)
+        out << "    {\"mesh\": \"" << ev[i].name << "\", \"vertices\": " << ev[i].vertices
+            << ", \"points\": " << ev[i].scores.points << ", \"percentile\": " << json_num(ev[i].scores.percentile)
+            << ", \"top_share\": " << json_num(ev[i].scores.top_share) << ", \"misplaced\": " << ev[i].misplaced
+            << (ev[i].failed ? ", \"failed\": true" : "") << "}" << (i + 1 < ev.size() ? "," : "") << "\n";
+      out << "  ],\n  \"mean\": {\"percentile\": " << json_num(fp_mean(ev, false))
+          << ", \"top_share\": " << json_num(fp_mean(ev, true)) << "}\n}\n";
+    });
+}
+
+// ---- cross-validation --------------------------------------------------------------------------
+
+struct CvInput {
+  std::vector<GazeItem> gaze;
+  std::vector<FeaturePointItem> fp;
+  std::vector<Candidate> candidates;
+  std::vector<CandidateScores> scores;
+};
+
+std::string pair_text(double a, double b) { return num(a, 3) + " / " + num(b, 3); }
+
+void run_cv(const CvInput& in, const CrossValidationOptions& co, const std::string& csv, const std::string& json) {
+  const CrossValidationResult r = cross_validate(in.scores, co);
+  const bool fp = !in.fp.empty();
+  const std::size_t nc = in.candidates.size();
+  auto names = [](const std::vector<std::size_t>& idx, auto get) {
+    std::string t;
+    for (std::size_t i : idx) t += (t.empty() ? "" : ", ") + get(i);
+    return t;
+  };
+  auto gaze_name = [&](std::size_t i) { return in.gaze[i].name; };
+  auto fp_name = [&](std::size_t i) { return in.fp[i].id; };
+  auto& out = std::cout;
+  out << "cross-validation by mesh: " << in.gaze.size() << " gaze meshes in " << r.folds
+      << " folds (sorted by name, mesh i in fold i mod " << r.folds << ")";
+  if (fp)
+    out << ", " << in.fp.size() << " feature-point meshes in " << r.fp_folds << " folds (sorted by id, the same rule)";
+  out << "; each fold's set is chosen on the other folds' meshes by mean LCC, then mean AUC";
+  if (fp) out << ", among the sets whose mean feature-point percentile there is within " << co.fp_margin << " of the best";
+  out << "\n\n";
+
+  out << "candidates (in-sample: every mesh)\n\n| # | line | LCC | AUC |" << (fp ? " FP percentile | FP top 20 % |" : "")
+      << "\n|---|---|---|---|" << (fp ? "---|---|" : "") << "\n";
+  std::vector<std::size_t> all_g(in.gaze.size()), all_f(in.fp.size());
+  for (std::size_t i = 0; i < all_g.size(); ++i) all_g[i] = i;
+  for (std::size_t i = 0; i < all_f.size(); ++i) all_f[i] = i;
+  auto mean_of = [](const std::vector<double>& v) {
+    double s = 0;
+    std::size_t k = 0;
+    for (double x : v)
+      if (!std::isnan(x)) s += x, ++k;
+    return k ? s / double(k) : kNaN;
+  };
+  for (std::size_t c = 0; c < nc; ++c) {
+    const CandidateScores& sc = in.scores[c];
+    out << "| " << c + 1 << " | `" << in.candidates[c].text << "` | " << num(mean_of(sc.lcc), 3) << " | "
+        << num(mean_of(sc.auc), 3) << " |";
+    if (fp) out << " " << num(mean_of(sc.fp_percentile), 3) << " | " << num(mean_of(sc.fp_top), 3) << " |";
+    out << "\n";
+  }
+  out << "\nper fold: the chosen set, its training means and its held-out means\n\n"
+         "| fold | held-out meshes | chosen | train LCC | train AUC | held-out LCC | held-out AUC |"
+      << (fp ? " eligible | train FP percentile | held-out FP meshes | held-out FP percentile | held-out FP top 20 % |" : "")
+      << "\n|---|---|---|---|---|---|---|" << (fp ? "---|---|---|---|---|" : "") << "\n";
+  for (std::size_t f = 0; f < r.per_fold.size(); ++f) {
+    const CrossValidationFold& cf = r.per_fold[f];
+    const std::size_t c = cf.chosen;
+    out << "| " << f + 1 << " | " << names(cf.test, gaze_name) << " | " << c + 1 << ": `" << in.candidates[c].text
+        << "` | " << num(cf.train[c].lcc, 3) << " | " << num(cf.train[c].auc, 3) << " | " << num(cf.held_out[c].lcc, 3)
+        << " | " << num(cf.held_out[c].auc, 3) << " |";
+    if (fp) {
+      std::string el;
+      for (std::size_t k = 0; k < nc; ++k)
+        if (cf.eligible[k]) el += (el.empty() ? "" : ",") + std::to_string(k + 1);
+      out << " " << el << " | " << num(cf.train[c].fp_percentile, 3) << " | "
+          << (cf.fp_test.empty() ? std::string("none") : names(cf.fp_test, fp_name)) << " | "
+          << (cf.fp_test.empty() ? std::string("") : num(cf.held_out[c].fp_percentile, 3)) << " | "
+          << (cf.fp_test.empty() ? std::string("") : num(cf.held_out[c].fp_top, 3)) << " |";
+    }
+    out << "\n";
+  }
+  out << "\ncross-validated: the chosen sets on held-out meshes\n\n| | LCC | AUC |"
+      << (fp ? " FP percentile | FP top 20 % |" : "") << "\n|---|---|---|" << (fp ? "---|---|" : "") << "\n";
+  for (int k = 0; k < 2; ++k) {
+    const SetMeans& m = k ? r.fold_mean : r.pooled;
+    out << "| " << (k ? "mean of the per-fold means" : "mean over the held-out meshes") << " | **" << num(m.lcc, 3)
+        << "** | **" << num(m.auc, 3) << "** |";
+    if (fp) out << " **" << num(m.fp_percentile, 3) << "** | **" << num(m.fp_top, 3) << "** |";
+    out << "\n";
+  }
+  out << "\nevery candidate on each held-out fold: LCC / AUC (* = the fold's chosen set)\n\n| # | line |";
+  for (std::size_t f = 0; f < r.folds; ++f) out << " fold " << f + 1 << " |";
+  out << "\n|---|---|";
+  for (std::size_t f = 0; f < r.folds; ++f) out << "---|";
+  out << "\n";
+  for (std::size_t c = 0; c < nc; ++c) {
+    out << "| " << c + 1 << " | `" << in.candidates[c].text << "` |";
+    for (auto& cf : r.per_fold)
+      out << " " << (cf.chosen == c ? "**" : "") << pair_text(cf.held_out[c].lcc, cf.held_out[c].auc)
+          << (cf.chosen == c ? "** *" : "") << " |";
+    out << "\n";
+  }
+  if (fp) {
+    out << "\nevery candidate on each held-out feature-point fold: percentile / top 20 % (* = chosen)\n\n| # | line |";
+    for (std::size_t f = 0; f < r.fp_folds; ++f) out << " fold " << f + 1 << " |";
+    out << "\n|---|---|";
+    for (std::size_t f = 0; f < r.fp_folds; ++f) out << "---|";
+    out << "\n";
+    for (std::size_t c = 0; c < nc; ++c) {
+      out << "| " << c + 1 << " | `" << in.candidates[c].text << "` |";
+      for (std::size_t f = 0; f < r.fp_folds; ++f) {
+        const CrossValidationFold& cf = r.per_fold[f];
+        out << " " << (cf.chosen == c ? "**" : "") << pair_text(cf.held_out[c].fp_percentile, cf.held_out[c].fp_top)
+            << (cf.chosen == c ? "** *" : "") << (cf.eligible[c] ? "" : " (not eligible)") << " |";
+      }
+      out << "\n";
+    }
+  }
+  out << "\n";
+  if (!csv.empty())
+    write_atomically(csv, [&](std::ostream& o) {
+      o << "fold,candidate,line,chosen,eligible,train_lcc,train_auc,train_fp_percentile,test_lcc,test_auc,"
+           "test_fp_percentile,test_fp_top\n";
+      auto line_csv = [](const std::string& t) {
+        std::string q = "\"";
+        for (char ch : t) q += ch == '"' ? std::string("\"\"") : std::string(1, ch);
+        return q + "\"";
+      };
+      for (std::size_t f = 0; f < r.per_fold.size(); ++f) {
+        const CrossValidationFold& cf = r.per_fold[f];
+        for (std::size_t c = 0; c < nc; ++c)
+          o << f + 1 << "," << c + 1 << "," << line_csv(in.candidates[c].text) << "," << (cf.chosen == c) << ","
+            << int(cf.eligible[c]) << "," << csv_num(cf.train[c].lcc) << "," << csv_num(cf.train[c].auc) << ","
+            << csv_num(cf.train[c].fp_percentile) << "," << csv_num(cf.held_out[c].lcc) << ","
+            << csv_num(cf.held_out[c].auc) << "," << csv_num(cf.held_out[c].fp_percentile) << ","
+            << csv_num(cf.held_out[c].fp_top) << "\n";
+      }
+      for (int k = 0; k < 2; ++k) {
+        const SetMeans& m = k ? r.fold_mean : r.pooled;
+        o << (k ? "cv_fold_mean" : "cv_pooled") << ",,,,,,,," << csv_num(m.lcc) << "," << csv_num(m.auc) << ","
+          << csv_num(m.fp_percentile) << "," << csv_num(m.fp_top) << "\n";
+      }
+    });
+  if (!json.empty())
+    write_atomically(json, [&](std::ostream& o) {
+      auto means = [](const SetMeans& m) {
+        return "{\"lcc\": " + json_num(m.lcc) + ", \"auc\": " + json_num(m.auc) +
+               ", \"fp_percentile\": " + json_num(m.fp_percentile) + ", \"fp_top\": " + json_num(m.fp_top) + "}";
+      };
+      o << "{\n  \"folds\": " << r.folds << ",\n  \"fp_folds\": " << r.fp_folds << ",\n  \"fp_margin\": "
+        << json_num(co.fp_margin) << ",\n  \"candidates\": [\n";
+      for (std::size_t c = 0; c < nc; ++c)
+        o << "    {\"line\": " << json_string(in.candidates[c].text) << ", \"line_number\": " << in.candidates[c].line
+          << "}" << (c + 1 < nc ? "," : "") << "\n";
+      o << "  ],\n  \"per_fold\": [\n";
+      for (std::size_t f = 0; f < r.per_fold.size(); ++f) {
+        const CrossValidationFold& cf = r.per_fold[f];
+        o << "    {\"fold\": " << f + 1 << ", \"test\": [";
+        for (std::size_t k = 0; k < cf.test.size(); ++k) o << (k ? ", " : "") << json_string(in.gaze[cf.test[k]].name);
+        o << "], \"fp_test\": [";
+        for (std::size_t k = 0; k < cf.fp_test.size(); ++k) o << (k ? ", " : "") << json_string(in.fp[cf.fp_test[k]].id);
+        o << "], \"chosen\": " << cf.chosen + 1 << ",\n     \"eligible\": [";
+        for (std::size_t c = 0; c < nc; ++c) o << (c ? ", " : "") << (cf.eligible[c] ? "true" : "false");
+        o << "],\n     \"train\": [";
+        for (std::size_t c = 0; c < nc; ++c) o << (c ? ", " : "") << means(cf.train[c]);
+        o << "],\n     \"held_out\": [";
+        for (std::size_t c = 0; c < nc; ++c) o << (c ? ", " : "") << means(cf.held_out[c]);
+        o << "]}" << (f + 1 < r.per_fold.size() ? "," : "") << "\n";
+      }
+      o << "  ],\n  \"pooled\": " << means(r.pooled) << ",\n  \"fold_mean\": " << means(r.fold_mean) << "\n}\n";
+    });
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"Scores per-vertex saliency maps against a per-vertex ground truth: LCC (Pearson, and\n"
                "area-weighted), AUC (top 20 % of the ground truth as positives), NSS and KLD\n"
-               "(meshsal/metrics.h). Single map: meshsal-eval MAP GT. Dataset: meshsal-eval --dataset DIR.",
+               "(meshsal/metrics.h). Single map: meshsal-eval MAP GT. Dataset: meshsal-eval --dataset DIR.\n"
+               "Feature points: meshsal-eval --featurepoints FP --meshes MESHES (each point's percentile in\n"
+               "the map, ties half, and the share of points in the map's top 20 %, ties included).\n"
+               "Cross-validation by mesh: meshsal-eval --dataset DIR --folds K --candidates FILE [--featurepoints\n"
+               "FP --meshes MESHES]: meshes sorted by name, mesh i in fold i mod K; each fold's option set is\n"
+               "chosen on the other folds' meshes by mean LCC, mean AUC breaking a tie (with feature points:\n"
+               "among the sets whose mean feature-point percentile there is within --fp-margin of the best)\n"
+               "and scored on the held-out fold (docs/evaluation.md).",
                "meshsal-eval"};
   std::string map_path, gt_path, mesh_path, property = props::saliency.name, dataset, csv, json;
+  std::string featurepoints, meshes_dir, candidates;
+  std::vector<std::string> only;
+  std::size_t folds = 0;
   cli::CommonOptions common;
   Settings s;
+  EvaluationOptions eo;
+  CrossValidationOptions co;
   app.add_option("MAP", map_path, "Map: .om (--property), .ply (vertex quality) or .txt (one value a line)");
   app.add_option("GT", gt_path, "Ground truth .txt, one value per input vertex, nan = no value");
   app.add_option("--mesh", mesh_path, "Mesh of the map (for the area-weighted LCC of a .txt map)");
@@ -524,42 +659,78 @@ int main(int argc, char** argv) {
   cli::add_method_option(app, s.method);
   app.add_option("--csv", csv, "Dataset mode: also write the table as CSV");
   app.add_option("--json", json, "Dataset mode: also write the table as JSON");
-  app.add_option("--cache", s.cache,
+  app.add_option("--cache", eo.cache,
                  "Dataset mode, meshsal: keep/reuse each mesh's describe+segment result in this folder "
-                 "(<name>.<key>.segment.om, the key a hash of the version, the describe and segment "
-                 "flags and the input's size)");
-  app.add_option("--only", s.only, "Dataset mode: just these meshes (names without .obj, in this order)")
+                 "(<name>.<key>.segment.om, the key a hash of the version, every describe and segment "
+                 "option value, the flags typed and the input's size)");
+  app.add_option("--only", only, "Dataset mode: just these meshes (names without .obj, in this order)")
       ->delimiter(',');
-  app.add_flag("--diagnose", s.diagnose,
+  app.add_flag("--diagnose", eo.diagnose,
                "Dataset mode, meshsal: also score the intermediate maps (descriptor distinctiveness, "
                "S_b, S_f before smoothing, a patch oracle) and the seeds");
-  app.add_option("--positive-fraction", s.metrics.positive_fraction,
+  app.add_option("--positive-fraction", eo.metrics.positive_fraction,
                  "AUC/NSS positives: this top fraction of the ground truth")
       ->capture_default_str()
-      ->check(CLI::Range(0.0, 1.0));
-  cli::add_describe_options(app, s.describe);
-  cli::add_segment_options(app, s.segment);
-  cli::add_saliency_options(app, s.saliency);
-  cli::add_smooth_options(app, s.smooth);
-  cli::add_lee2005_options(app, s.lee);
-  cli::add_prior_options(app, s.prior);
-  cli::add_up_option(&app, s.prior.up);
+      ->check(cli::between(0.0, 1.0));
+  app.add_option("--featurepoints", featurepoints,
+                 "Folder with vts/<id>.vts (lines 'vertex_index x y z', 0-based into psb_<id>_*.off of --meshes)");
+  app.add_option("--meshes", meshes_dir, "With --featurepoints: the folder of the psb_<id>_*.off meshes");
+  app.add_option("--folds", folds,
+                 "With --dataset and --candidates: cross-validation by mesh in K folds (2 <= K <= meshes; "
+                 "K = meshes is leave one out)");
+  app.add_option("--candidates", candidates,
+                 "With --folds: a file of option sets, one a line (method and stage flags, e.g. "
+                 "'--method curvature'; empty lines and '#' comments skipped), each starting from the "
+                 "command line's values");
+  app.add_option("--fp-margin", co.fp_margin,
+                 "With --folds and --featurepoints: a set is eligible for a fold's choice when its mean "
+                 "feature-point percentile on the training feature-point meshes is within this of the best")
+      ->capture_default_str()
+      ->check(cli::non_negative());
+  add_stage_options(app, s);
   cli::add_common_options(app, common);
   return cli::run(app, argc, argv, [&] {
     cli::apply_common_options(common);
-    s.saliency.up = s.prior.up;  // the one --up
-    for (const char* group : {"describe", "segment"})
-      for (const CLI::Option* opt : app.get_option_group(group)->get_options()) {
-        if (!opt->count()) continue;
-        s.cache_key += opt->get_name() + "=";
-        for (const std::string& v : opt->results()) s.cache_key += v + ",";
-        s.cache_key += ";";
-      }
-    if (!dataset.empty()) {
-      if (!map_path.empty() || !gt_path.empty()) throw OptionError("--dataset takes no MAP or GT");
+    const std::string salt = typed_flags(app);
+    const MethodSettings ms = method_settings(s, salt);
+    const bool cv = folds > 0 || !candidates.empty();
+    if (!featurepoints.empty() != !meshes_dir.empty()) throw OptionError("--featurepoints and --meshes go together");
+    if (!dataset.empty() || !featurepoints.empty() || cv) {
+      if (!map_path.empty() || !gt_path.empty()) throw OptionError("--dataset and --featurepoints take no MAP or GT");
       // Dataset mode shows its per-mesh progress unless --quiet.
       if (!common.quiet && log_level() < LogLevel::Info) set_log_level(LogLevel::Info);
-      run_dataset(dataset, s, csv, json);
+      if (cv) {
+        if (folds == 0 || candidates.empty() || dataset.empty())
+          throw OptionError("cross-validation needs --dataset, --folds and --candidates");
+        if (eo.diagnose) throw OptionError("--diagnose belongs to --dataset without --folds");
+        CvInput in;
+        in.gaze = gaze_dataset(dataset, only);
+        if (folds < 2 || folds > in.gaze.size())
+          throw OptionError("--folds " + std::to_string(folds) + ": must be between 2 and the " +
+                            std::to_string(in.gaze.size()) + " meshes (" + std::to_string(in.gaze.size()) +
+                            " = leave one out)");
+        co.folds = folds;
+        if (!featurepoints.empty()) in.fp = featurepoint_dataset(featurepoints, meshes_dir);
+        in.candidates = read_candidates(candidates, s, salt);
+        for (std::size_t c = 0; c < in.candidates.size(); ++c) {
+          log_info("candidate " + std::to_string(c + 1) + "/" + std::to_string(in.candidates.size()) + ": " +
+                   in.candidates[c].text);
+          const MethodSettings& cs = in.candidates[c].settings;
+          const auto g = evaluate_gaze(in.gaze, cs, eo);
+          const auto f = in.fp.empty() ? std::vector<FeaturePointEvaluation>{} : evaluate_feature_points(in.fp, cs, eo);
+          in.scores.push_back(candidate_scores(g, f));
+        }
+        run_cv(in, co, csv, json);
+        return;
+      }
+      if (!featurepoints.empty()) {
+        if (!dataset.empty())
+          throw OptionError("--featurepoints with --dataset is the cross-validation (--folds and --candidates)");
+        if (eo.diagnose) throw OptionError("--diagnose belongs to --dataset");
+        run_featurepoints(featurepoint_dataset(featurepoints, meshes_dir), ms, eo, csv, json);
+        return;
+      }
+      run_dataset(dataset, only, ms, eo, csv, json);
       return;
     }
     if (map_path.empty() || gt_path.empty()) throw OptionError("MAP and GT are required (or --dataset DIR)");
@@ -567,7 +738,7 @@ int main(int argc, char** argv) {
     if (s.prior.enabled()) throw OptionError("--height-prior belongs to --dataset mode (or to meshsal, which writes the map)");
     const LoadedMap m = load_map(map_path, property, mesh_path);
     const std::vector<double> gt = read_values_txt(gt_path);
-    const MetricScores sc = score(m.values, gt, m.areas.empty() ? nullptr : &m.areas, s.metrics);
+    const MetricScores sc = score(m.values, gt, m.areas.empty() ? nullptr : &m.areas, eo.metrics);
     std::printf("vertices %zu\nscored %zu\npositives %zu\nLCC %s\nLCC_area %s\nAUC %s\nNSS %s\nKLD %s\n",
                 m.values.size(), sc.scored, sc.positives, num(sc.lcc, 6).c_str(),
                 m.areas.empty() ? "n/a" : num(sc.lcc_weighted, 6).c_str(), num(sc.auc, 6).c_str(),

@@ -47,6 +47,7 @@ meshsal_add_module(smooth SOURCES src/smooth.cpp DEPENDS core PRIVATE_LIBS CHOLM
 meshsal_add_module(render SOURCES src/render.cpp src/font5x7.cpp DEPENDS core export PRIVATE_LIBS PNG::PNG)
 meshsal_add_module(eval SOURCES src/metrics.cpp DEPENDS core)
 meshsal_add_module(prior SOURCES src/prior.cpp DEPENDS core)
+meshsal_add_module(evaluation SOURCES src/evaluation.cpp DEPENDS core describe segment saliency smooth baselines prior eval export)
 
 add_library(meshsal INTERFACE)
 add_library(meshsal::meshsal ALIAS meshsal)
