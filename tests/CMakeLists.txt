@@ -34,6 +34,7 @@ meshsal_add_test(smooth smooth)
 meshsal_add_test(metrics eval)
 meshsal_add_test(baselines baselines eval)
 meshsal_add_test(prior prior baselines smooth eval)
+meshsal_add_test(evaluation evaluation baselines export)   # runs meshsal-eval too when built
 meshsal_add_test(pipeline describe segment saliency smooth)   # runs the built executables too
 meshsal_add_test(cli core)   # runs the built executables
 if(MESHSAL_BUILD_APPS)
