@@ -3,6 +3,8 @@
 // all-in-one `meshsal` and by `meshsal-eval`.
 #pragma once
 
+#include "cli.h"
+
 #include <meshsal/baselines.h>
 
 #include <CLI/CLI.hpp>
@@ -41,10 +43,10 @@ inline void add_lee2005_options(CLI::App& app, Lee2005Options& o) {
                 "epsilon as a fraction of the mesh scale (principal-axes diagonal); sigma_i = "
                 "{2,3,4,5,6} epsilon")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(positive());
   g->add_option("--lee-rings", o.suppression_rings, "Local maxima of the suppression over this k-ring")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(at_least(1));
 }
 
 }  // namespace meshsal::cli

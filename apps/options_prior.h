@@ -4,6 +4,7 @@
 // copies into `up`.
 #pragma once
 
+#include "cli.h"
 #include "options_up.h"
 
 #include <meshsal/prior.h>
@@ -26,7 +27,7 @@ inline void add_prior_options(CLI::App& app, PriorFlags& o) {
                 "Weight w in [0,1]: map = (1-w) minmax(map) + w height along --up, the height "
                 "min-max normalised (0 = off; docs/evaluation.md measures it)")
       ->capture_default_str()
-      ->check(CLI::Range(0.0, 1.0));
+      ->check(between(0.0, 1.0));
 }
 
 }  // namespace meshsal::cli

@@ -2,6 +2,8 @@
 // values are the defaults --help shows (so the library and the apps never disagree).
 #pragma once
 
+#include "cli.h"
+
 #include <meshsal/saliency.h>
 
 #include <CLI/CLI.hpp>
@@ -16,19 +18,19 @@ inline void add_saliency_options(CLI::App& app, SaliencyOptions& o) {
   g->add_option("--sigma2", o.sigma2, "sigma^2 of the weights exp(-d/sigma^2) on max-normalised "
                                       "descriptor distances (paper: (2/3)e-2)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(positive());
   g->add_option("--neighbourhood", o.neighbourhood,
                 "Patches are joined when their distance is at most this fraction of the largest")
       ->capture_default_str()
-      ->check(CLI::Range(0.0, 1.0));
+      ->check(between(0.0, 1.0));
   g->add_option("--weight-tolerance", o.weight_tolerance,
                 "Drop graph weights below this (self-loop = 1); 0 keeps every edge")
       ->capture_default_str()
-      ->check(CLI::Range(0.0, 0.5));
+      ->check(between(0.0, 0.5));
   g->add_option("--min-segment-patches", o.min_segment_patches,
                 "Segments with fewer patches cannot provide the background seeds")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(at_least(1));
   std::map<std::string, DistanceScale> scales{{"max", DistanceScale::Max},
                                               {"median", DistanceScale::Median}};
   g->add_option("--distance-scale", o.distance_scale,
@@ -49,12 +51,12 @@ inline void add_saliency_options(CLI::App& app, SaliencyOptions& o) {
                 "Append this weight x the patch's mean |H| x 1.5% of the mesh scale to every patch "
                 "descriptor (0: the paper's descriptor; docs/evaluation.md)")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(non_negative());
   g->add_option("--height-weight", o.height_weight,
                 "Append this weight x the patch's mean height along --up (0 bottom, 1 top) to every "
                 "patch descriptor (0: the paper's descriptor; docs/evaluation.md)")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(non_negative());
   std::map<std::string, MarkovSolver> solvers{{"auto", MarkovSolver::Auto},
                                               {"cholesky", MarkovSolver::Cholesky},
                                               {"dense", MarkovSolver::Dense},

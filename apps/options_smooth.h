@@ -2,6 +2,8 @@
 // are the defaults --help shows (so the library and the apps never disagree).
 #pragma once
 
+#include "cli.h"
+
 #include <meshsal/smooth.h>
 
 #include <CLI/CLI.hpp>
@@ -21,15 +23,15 @@ inline void add_smooth_options(CLI::App& app, SmoothOptions& o) {
       ->default_str("explicit");
   g->add_option("--spread", o.spread, "Smoothing width in patch radii (sets the steps or t)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(positive());
   g->add_option("--smooth-iterations", o.iterations,
                 "explicit: averaging steps; 0 = ceil(spread^2 * mean patch vertices * 7sqrt(3)/(12pi))")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(at_least(0));
   g->add_option("--smooth-time", o.time,
                 "implicit: t in mesh units^2; 0 = spread^2 * patch radius^2 / 4")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(non_negative());
   std::map<std::string, SmoothSolver> solvers{{"cg", SmoothSolver::ConjugateGradient},
                                               {"cholesky", SmoothSolver::Cholesky}};
   g->add_option("--smooth-solver", o.solver, "implicit: cg or cholesky (CHOLMOD)")

@@ -4,10 +4,12 @@
 #include <meshsal/io.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <vector>
 
 using namespace meshsal::test;
 
@@ -175,4 +177,88 @@ TEST_CASE("CHOLMOD's messages never reach stdout, where the mesh bytes go") {
   std::string out;
   CHECK(run_command(app("meshsal") + " " + horse + " - --sigma2 0.006667" + kQuiet, &out) == 70);
   CHECK(out.empty());
+}
+
+TEST_CASE("numbers out of range are refused in one sentence a person would write, exit 64") {
+  const std::string in = bundled_mesh(), om = temp_dir() + "/cli_range.om";
+  const std::string png = temp_dir() + "/cli_range.png", txt = temp_dir() + "/cli_range.txt";
+  // tool, arguments, the line on stderr
+  const std::vector<std::array<std::string, 3>> cases = {
+      {"meshsal-segment", om + " " + om + " --segments 0", "meshsal-segment: usage error: --segments must be at least 1"},
+      {"meshsal-segment", om + " " + om + " --segments 2.5", "meshsal-segment: usage error: --segments must be a whole number, at least 1"},
+      {"meshsal-segment", om + " " + om + " --eta -1", "meshsal-segment: usage error: --eta must not be negative"},
+      {"meshsal-segment", om + " " + om + " --min-fragment 1.5", "meshsal-segment: usage error: --min-fragment must be between 0 and 1"},
+      {"meshsal-describe", in + " " + om + " --grid 1", "meshsal-describe: usage error: --grid must be between 2 and 256"},
+      {"meshsal-describe", in + " " + om + " --radius 0", "meshsal-describe: usage error: --radius must be a positive number"},
+      {"meshsal-saliency", om + " " + om + " --sigma2 -0.1", "meshsal-saliency: usage error: --sigma2 must be a positive number"},
+      {"meshsal-smooth", om + " " + txt + " --smooth-iterations -1", "meshsal-smooth: usage error: --smooth-iterations must be at least 0"},
+      {"meshsal", in + " " + txt + " --sigma2 nan", "meshsal: usage error: --sigma2 must be a positive number"},
+      {"meshsal", in + " " + txt + " --lee-rings 0", "meshsal: usage error: --lee-rings must be at least 1"},
+      {"meshsal", in + " " + txt + " -j -1", "meshsal: usage error: --threads must be at least 0"},
+      {"meshsal", in + " " + txt + " --azimuth abc", "meshsal: usage error: --azimuth must be a number, not 'abc'"},
+      {"meshsal-render", in + " " + png + " --zoom 0", "meshsal-render: usage error: --zoom must be between 0.001 and 50"},
+      {"meshsal-render", in + " " + png + " --width 8", "meshsal-render: usage error: --width must be between 16 and 8192"},
+      {"meshsal-render", in + " " + png + " --range 1 0", "meshsal-render: usage error: --range must be LO HI with LO below HI"},
+      {"meshsal-eval", txt + " " + txt + " --positive-fraction 2", "meshsal-eval: usage error: --positive-fraction must be between 0 and 1"},
+  };
+  for (const auto& [tool, args, line] : cases) {
+    INFO(tool + " " + args);
+    std::string err;
+    CHECK(run_command(app(tool) + " " + args + " 2>&1 >/dev/null", &err) == 64);
+    CHECK(err == line + "\n");
+  }
+}
+
+TEST_CASE("no help or refusal shows CLI11's raw range text") {
+  std::string all;
+  int probed = 0;
+  for (const char* tool : {"meshsal", "meshsal-eval", "meshsal-describe", "meshsal-segment", "meshsal-saliency",
+                           "meshsal-smooth", "meshsal-render", "meshsal-inspect"}) {
+    std::string text;
+    REQUIRE(run_command(app(tool) + " --help 2>&1", &text) == 0);
+    all += text;
+    // every numeric flag of the tool with a value below or above any range (the input does not
+    // exist: a value that is accepted only leads to a quick I/O error)
+    std::istringstream lines(text);
+    std::string line;
+    while (std::getline(lines, line)) {
+      const std::size_t b = line.find_first_not_of(' ');
+      if (b == std::string::npos || line.compare(b, 2, "--") != 0) continue;
+      if (line.find(" INT") == std::string::npos && line.find(" FLOAT") == std::string::npos) continue;
+      const std::string flag = line.substr(b, line.find_first_of(" =", b) - b);
+      ++probed;
+      for (const char* value : {"-1e9", "1e9"}) {
+        std::string err;
+        run_command(app(tool) + " " + temp_dir() + "/absent.obj " + temp_dir() + "/cli_raw.om " + flag + " " + value +
+                        (flag == "--range" ? " 2e9" : "") + " 2>&1 >/dev/null",
+                    &err);
+        all += err;
+      }
+    }
+  }
+  CHECK(probed > 100);  // the numeric flags of all the tools
+  CHECK(all.find("not in range") == std::string::npos);
+  CHECK(all.find("1797693") == std::string::npos);
+  CHECK(all.find("must be") != std::string::npos);
+}
+
+TEST_CASE("render: --range fixes the colour range, the old --range-min/--range-max spell the same") {
+  const std::string om = temp_dir() + "/cli_fixed.om";
+  REQUIRE(run_command(app("meshsal") + " " + bundled_mesh() + " " + om + kQuiet) == 0);
+  const std::string r = app("meshsal-render") + " " + om + " ";
+  const std::string common = " -p meshsal.saliency --width 160 --height 120" + kQuiet;
+  const std::string d = temp_dir() + "/cli_fixed_";
+  REQUIRE(run_command(r + d + "a.png --range 0 1" + common) == 0);
+  REQUIRE(run_command(r + d + "b.png --range-min 0 --range-max 1" + common) == 0);
+  REQUIRE(run_command(r + d + "c.png --range 0.2 0.8" + common) == 0);
+  REQUIRE(run_command(r + d + "robust.png" + common) == 0);
+  REQUIRE(run_command(r + d + "full.png --range-mode full" + common) == 0);
+  CHECK(bytes_of(d + "a.png") == bytes_of(d + "b.png"));
+  CHECK(bytes_of(d + "a.png") != bytes_of(d + "c.png"));
+  // the bunny's map spans [0, 1] with no outlier: robust keeps the full range
+  CHECK(bytes_of(d + "robust.png") == bytes_of(d + "full.png"));
+  CHECK(bytes_of(d + "robust.png") == bytes_of(d + "a.png"));
+  std::string err;
+  CHECK(run_command(r + d + "x.png --range 0 1 --range-mode full" + common + " 2>&1", &err) == 64);
+  CHECK(run_command(r + d + "x.png --range-mode fixed" + common + " 2>&1", &err) == 64);
 }

@@ -15,6 +15,7 @@
 #include <fstream>
 #include <iterator>
 #include <limits>
+#include <random>
 #include <set>
 
 using namespace meshsal;
@@ -76,7 +77,7 @@ TEST_CASE("a triangle of known colour covers exactly the pixels inside it", "[re
   add_triangle(m, tri, 0.5f);
   RenderOptions o = front_orthographic(100, 80);
   o.property = "value";
-  o.range_min = 0, o.range_max = 1;
+  o.range_mode = RangeMode::Fixed, o.range_min = 0, o.range_max = 1;
   o.background = {10, 20, 30};
   // Face-on under the headlight the shading is 1: the pixels have the colour map's colour exactly.
   const RGB expected = colormap(ColorMap::Viridis, 0.5);
@@ -113,7 +114,7 @@ TEST_CASE("a nearer triangle hides a farther one whatever the drawing order", "[
       RenderOptions o = front_orthographic(100, 100);
       o.orthographic = orthographic;
       o.property = "value";
-      o.range_min = 0, o.range_max = 1;
+      o.range_mode = RangeMode::Fixed, o.range_min = 0, o.range_max = 1;
       o.ambient = 1.0;  // no shading at all: colours are the map's, also under perspective
       const Image im = render(m, o);
       CAPTURE(near_first, orthographic);
@@ -158,6 +159,205 @@ TEST_CASE("the colour bar's ends have the colour map's end colours", "[render]")
     CHECK(ink_left > 0);
     CHECK(ink_right > 0);
   }
+}
+
+namespace {
+
+/// A 50 x 50 grid of side 2 centred on the origin, facing the camera, whose "value" is the ramp
+/// (x + 1) / 2 in [0, 1], except that `spike` (if finite) replaces the value of vertex 0.
+Mesh ramp_grid(double spike) {
+  Mesh m = test::plane_grid(50, 2.0);
+  OpenMesh::VPropHandleT<float> h;
+  m.add_property(h, "value");
+  for (auto v : m.vertices()) {
+    m.point(v) -= Vec3(1, 1, 0);
+    m.property(h, v) = static_cast<float>((m.point(v)[0] + 1) / 2);
+  }
+  if (std::isfinite(spike)) m.property(h, Mesh::VertexHandle(0)) = static_cast<float>(spike);
+  return m;
+}
+
+std::vector<double> values_of(const Mesh& m) {
+  OpenMesh::VPropHandleT<float> h;
+  m.get_property_handle(h, "value");
+  std::vector<double> v;
+  for (auto vh : m.vertices()) v.push_back(m.property(h, vh));
+  return v;
+}
+
+int max_channel_difference(RGB a, RGB b) {
+  int d = 0;
+  for (int k = 0; k < 3; ++k) d = std::max(d, std::abs(int(a[k]) - int(b[k])));
+  return d;
+}
+
+/// Share of the non-background pixels whose colour is within 3 per channel of `c`.
+double share_near(const Image& im, RGB background, RGB c) {
+  int covered = 0, near = 0;
+  for (int y = 0; y < im.height; ++y)
+    for (int x = 0; x < im.width; ++x) {
+      if (im.pixel(x, y) == background) continue;
+      ++covered;
+      near += max_channel_difference(im.pixel(x, y), c) <= 3;
+    }
+  return covered ? double(near) / covered : 0.0;
+}
+
+}  // namespace
+
+TEST_CASE("one huge spike does not take the colour range: robust clips it, a fixed range is exact", "[render]") {
+  const Mesh m = ramp_grid(1e6);
+  RenderOptions o = front_orthographic(200, 200);
+  o.frame_radius = 1.2;
+  o.property = "value";
+  const RGB low = colormap(ColorMap::Viridis, 0.0);
+  const RGB centre_of = colormap(ColorMap::Viridis, 0.5);
+  const int cx = 100, cy = 100;  // the grid's centre: x = 0, value 0.5
+
+  // The default (robust): the high end is the 99th percentile of the values, below the spike and
+  // near the ramp's top (51 columns of equal values: q99 = 1 - 1/51 or so); the low end is the
+  // ramp's minimum, 0, not clipped (no outlier below).
+  REQUIRE(o.range_mode == RangeMode::Robust);
+  const ColorRange robust = color_range(values_of(m), o);
+  CHECK(robust.lo == 0.0);
+  CHECK_FALSE(robust.clipped_low);
+  CHECK(robust.clipped_high);
+  CHECK(robust.hi > 0.95);
+  CHECK(robust.hi <= 1.0);
+  const Image im = render(m, o);
+  // The middle of the ramp shows the middle of the colour map, and few pixels are at its low end.
+  CHECK(max_channel_difference(im.pixel(cx, cy), colormap(ColorMap::Viridis, 0.5 / robust.hi)) <= 4);
+  CHECK(max_channel_difference(im.pixel(cx, cy), low) > 50);
+  CHECK(share_near(im, o.background, low) < 0.1);
+
+  // The full range: the spike takes it, and (nearly) every pixel has the low end's colour.
+  RenderOptions full = o;
+  full.range_mode = RangeMode::Full;
+  const ColorRange f = color_range(values_of(m), full);
+  CHECK(f.lo == 0.0);
+  CHECK(f.hi == 1e6);
+  CHECK_FALSE(f.clipped_high);
+  CHECK(share_near(render(m, full), o.background, low) > 0.9);
+
+  // A fixed range is exactly what was asked, whatever the values.
+  RenderOptions fixed = o;
+  fixed.range_mode = RangeMode::Fixed, fixed.range_min = 0.25, fixed.range_max = 0.75;
+  const ColorRange x = color_range(values_of(m), fixed);
+  CHECK(x.lo == 0.25);
+  CHECK(x.hi == 0.75);
+  CHECK(x.clipped_low);
+  CHECK(x.clipped_high);
+  const Image fx = render(m, fixed);
+  CHECK(max_channel_difference(fx.pixel(cx, cy), centre_of) <= 4);
+  // left of x = -0.5 the values are below 0.25: the low end's colour exactly (face-on shading 1)
+  CHECK(fx.pixel(30, cy) == low);
+  CHECK(fx.pixel(170, cy) == colormap(ColorMap::Viridis, 1.0));
+
+  // A spike downwards clips the low end instead.
+  const ColorRange down = color_range(values_of(ramp_grid(-1e6)), o);
+  CHECK(down.clipped_low);
+  CHECK_FALSE(down.clipped_high);
+  CHECK(down.lo >= 0.0);
+  CHECK(down.lo < 0.05);
+  CHECK(down.hi == 1.0);
+}
+
+TEST_CASE("a map without outliers keeps its full min-max range", "[render]") {
+  RenderOptions o;  // robust
+  // the ramp without a spike
+  const ColorRange ramp = color_range(values_of(ramp_grid(std::nan(""))), o);
+  CHECK(ramp.lo == 0.0);
+  CHECK(ramp.hi == 1.0);
+  CHECK_FALSE(ramp.clipped_low);
+  CHECK_FALSE(ramp.clipped_high);
+  // uniform and normal samples (fixed seed), and a skewed but short-tailed one
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> uniform(-3, 5);
+  std::normal_distribution<double> normal(2, 0.5);
+  for (int kind = 0; kind < 3; ++kind) {
+    std::vector<double> v(100000);
+    for (double& x : v) {
+      const double u = uniform(rng);
+      x = kind == 0 ? u : kind == 1 ? normal(rng) : u * u;
+    }
+    v[17] = std::numeric_limits<double>::quiet_NaN();  // non-finite values are ignored
+    v[18] = std::numeric_limits<double>::infinity();
+    double mn = 1e300, mx = -1e300;
+    for (double x : v)
+      if (std::isfinite(x)) mn = std::min(mn, x), mx = std::max(mx, x);
+    const ColorRange r = color_range(v, o);
+    CAPTURE(kind);
+    CHECK(r.lo == mn);
+    CHECK(r.hi == mx);
+    CHECK_FALSE(r.clipped_low);
+    CHECK_FALSE(r.clipped_high);
+  }
+  // Nothing is clipped when 98 % of the values are equal (the few others must stay visible).
+  std::vector<double> sparse(1000, 0.0);
+  sparse[3] = 5, sparse[500] = 1;
+  const ColorRange s = color_range(sparse, o);
+  CHECK(s.lo == 0.0);
+  CHECK(s.hi == 5.0);
+  // A constant map: everything at the low end, as the coloured PLY export does.
+  const ColorRange c = color_range(std::vector<double>(10, 2.0), o);
+  CHECK(c.lo == 2.0);
+  CHECK(c.hi == 3.0);
+}
+
+TEST_CASE("a clipped end is marked on the colour bar's label", "[render]") {
+  // The same colours over the views with the robust range and with a fixed range of the same
+  // values; only the fixed one, over a range that holds every value, has unmarked labels.
+  const Mesh m = ramp_grid(1e6);
+  RenderOptions o;
+  o.width = 600, o.height = 450;
+  o.property = "value";
+  const ColorRange r = color_range(values_of(m), o);
+  REQUIRE(r.clipped_high);
+  RenderOptions same = o;
+  same.range_mode = RangeMode::Fixed, same.range_min = r.lo, same.range_max = r.hi;
+  RenderOptions wide = o;
+  wide.range_mode = RangeMode::Fixed, wide.range_min = r.lo, wide.range_max = 1e6;
+  const Image a = render(m, o), b = render(m, same), w = render(m, wide);
+  const RenderLayout layout = render_layout(o, true);
+  auto ink_right_of_bar = [&](const Image& im) {
+    int ink = 0;
+    for (int y = layout.colorbar.y; y < layout.colorbar.y + layout.colorbar.height; ++y)
+      for (int x = layout.colorbar.x + layout.colorbar.width; x < im.width; ++x)
+        ink += im.pixel(x, y) != o.background;
+    return ink;
+  };
+  CHECK(a.rgb == b.rgb);  // robust = fixed at the same values: a "clipped" mark on both
+  CHECK(ink_right_of_bar(a) > 0);
+  // The wide range clips nothing; its label "1e+06" has no mark. Compare the pixels of the first
+  // glyph: the mark is the first glyph of a clipped label.
+  const int k = std::max(1, std::min(o.width, o.height) / 450);
+  const int gx = layout.colorbar.x + layout.colorbar.width + 3 * k;
+  auto first_glyph = [&](const Image& im) {
+    std::vector<RGB> px;
+    for (int y = layout.colorbar.y; y < layout.colorbar.y + layout.colorbar.height; ++y)
+      for (int x = gx; x < gx + 5 * k; ++x) px.push_back(im.pixel(x, y));
+    return px;
+  };
+  RenderOptions wide_clipped = wide;  // the same label text "1e+06" with a mark in front
+  wide_clipped.range_max = 1e6 - 1;  // the spike is now beyond the range
+  CHECK(color_range(values_of(m), wide_clipped).clipped_high);
+  CHECK_FALSE(color_range(values_of(m), wide).clipped_high);
+  CHECK(first_glyph(render(m, wide_clipped)) != first_glyph(w));
+}
+
+TEST_CASE("a fixed range must be finite and increasing", "[render]") {
+  Mesh m = ramp_grid(std::nan(""));
+  RenderOptions o = front_orthographic(64, 64);
+  o.property = "value";
+  o.range_mode = RangeMode::Fixed;
+  o.range_min = 1, o.range_max = 1;
+  CHECK_THROWS_AS(render(m, o), OptionError);
+  CHECK_THROWS_AS(color_range({0.0, 1.0}, o), OptionError);
+  o.range_min = 0, o.range_max = std::numeric_limits<double>::infinity();
+  CHECK_THROWS_AS(render(m, o), OptionError);
+  o.range_max = 2;
+  CHECK_NOTHROW(render(m, o));
+  CHECK(std::string(range_mode_name(RangeMode::Robust)) == "robust");
 }
 
 TEST_CASE("ids get the distinct colours of distinct_id_colors and seeds are highlighted", "[render]") {

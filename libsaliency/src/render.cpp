@@ -51,7 +51,7 @@ enum class ColorKind { Plain, Scalar, Seed, Ids };
 struct Coloring {
   ColorKind kind = ColorKind::Plain;
   std::vector<RGB> vertex;  ///< per-vertex colour (before shading)
-  double lo = 0, hi = 1;    ///< value range of a scalar property
+  ColorRange range;         ///< colour range of a scalar property
   std::size_t n_ids = 0;    ///< distinct non-negative ids of an id property
 };
 
@@ -74,24 +74,34 @@ bool fetch(const Mesh& mesh, const std::string& name, std::vector<double>& value
   return true;
 }
 
+/// The value at rank t (0 <= t <= n - 1, linear interpolation) of `v`, whose elements before
+/// floor(t) are no larger than the rest; reorders v (nth_element).
+double order_statistic(std::vector<double>& v, double t) {
+  const std::size_t k = static_cast<std::size_t>(t);
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+  const double a = v[k];
+  if (k + 1 >= v.size() || t == static_cast<double>(k)) return a;
+  const double b = *std::min_element(v.begin() + static_cast<std::ptrdiff_t>(k) + 1, v.end());
+  return a + (b - a) * (t - static_cast<double>(k));
+}
+
+std::string format_value(double v) {
+  char s[32];
+  std::snprintf(s, sizeof s, "%.4g", v);
+  return s;
+}
+
 Coloring scalar_coloring(const std::vector<double>& values, const RenderOptions& o) {
   Coloring c;
   c.kind = ColorKind::Scalar;
-  c.lo = o.range_min, c.hi = o.range_max;
-  if (!(c.lo < c.hi)) {
-    c.lo = std::numeric_limits<double>::infinity(), c.hi = -c.lo;
-    for (double x : values)
-      if (std::isfinite(x)) c.lo = std::min(c.lo, x), c.hi = std::max(c.hi, x);
-    if (!std::isfinite(c.lo)) {
-      log_warning("render: property '" + o.property + "' has no finite value");
-      c.lo = 0, c.hi = 1;
-    }
-    // A constant property: the same mapping as the coloured PLY export (everything at the low end).
-    if (!(c.lo < c.hi)) c.hi = c.lo + 1;
-  }
+  c.range = color_range(values, o);
+  const double lo = c.range.lo, hi = c.range.hi;
+  log_info(std::string("render: colour range [") + format_value(lo) + ", " + format_value(hi) +
+           "] (" + range_mode_name(o.range_mode) + (c.range.clipped_low ? ", clipped low" : "") +
+           (c.range.clipped_high ? ", clipped high" : "") + ")");
   c.vertex.resize(values.size());
   for (std::size_t i = 0; i < values.size(); ++i)
-    c.vertex[i] = std::isfinite(values[i]) ? colormap(o.map, (values[i] - c.lo) / (c.hi - c.lo))
+    c.vertex[i] = std::isfinite(values[i]) ? colormap(o.map, (values[i] - lo) / (hi - lo))
                                            : kNonFiniteColor;
   return c;
 }
@@ -395,12 +405,6 @@ RGB text_color(RGB background) {
   return luma > 140 ? RGB{30, 30, 30} : RGB{235, 235, 235};
 }
 
-std::string format_value(double v) {
-  char s[32];
-  std::snprintf(s, sizeof s, "%.4g", v);
-  return s;
-}
-
 void draw_legend(Image& im, const RenderLayout& layout, const RenderOptions& o, const Coloring& c) {
   const PixelRect& L = layout.legend;
   const int k = text_scale(o);
@@ -414,7 +418,11 @@ void draw_legend(Image& im, const RenderLayout& layout, const RenderOptions& o, 
     const std::string name = o.property + " (" + colormap_name(o.map) + ")";
     draw_text(im, name, L.x + (L.width - font::text_width(name, k)) / 2, row_y, k, ink, L);
     const int ty = bar.y + (bar.height - font::kGlyphHeight * k) / 2;
-    const std::string lo = format_value(c.lo), hi = format_value(c.hi);
+    // A clipped end: values beyond it have its colour, and its label says so.
+    const std::string lo = (c.range.clipped_low ? std::string(1, font::kLessEqual) : "") +
+                           format_value(c.range.lo);
+    const std::string hi = (c.range.clipped_high ? std::string(1, font::kGreaterEqual) : "") +
+                           format_value(c.range.hi);
     draw_text(im, lo, bar.x - 3 * k - font::text_width(lo, k), ty, k, ink, L);
     draw_text(im, hi, bar.x + bar.width + 3 * k, ty, k, ink, L);
   } else if (c.kind == ColorKind::Ids) {
@@ -502,13 +510,61 @@ void check_options(const RenderOptions& o) {
   require(o.fov >= 1 && o.fov <= 120, "fov must be in [1, 120] degrees");
   require(o.ambient >= 0 && o.ambient <= 1, "ambient must be in [0, 1]");
   require(o.supersample >= 1 && o.supersample <= 4, "supersample must be in [1, 4]");
-  require(std::isfinite(o.range_min) && std::isfinite(o.range_max), "range must be finite");
+  if (o.range_mode == RangeMode::Fixed)
+    require(std::isfinite(o.range_min) && std::isfinite(o.range_max) && o.range_min < o.range_max,
+            "a fixed colour range must be finite and increasing (range_min " +
+                format_value(o.range_min) + ", range_max " + format_value(o.range_max) + ")");
   require(std::isfinite(o.frame_radius) && std::isfinite(o.frame_center[0]) &&
               std::isfinite(o.frame_center[1]) && std::isfinite(o.frame_center[2]),
           "frame must be finite");
 }
 
 }  // namespace
+
+const char* range_mode_name(RangeMode mode) {
+  switch (mode) {
+    case RangeMode::Robust: return "robust";
+    case RangeMode::Full: return "full";
+    case RangeMode::Fixed: return "fixed";
+  }
+  return "?";
+}
+
+ColorRange color_range(const std::vector<double>& values, const RenderOptions& o) {
+  std::vector<double> finite;
+  finite.reserve(values.size());
+  for (double x : values)
+    if (std::isfinite(x)) finite.push_back(x);
+  ColorRange r;
+  if (o.range_mode == RangeMode::Fixed) {
+    if (!(std::isfinite(o.range_min) && std::isfinite(o.range_max) && o.range_min < o.range_max))
+      throw OptionError("a fixed colour range must be finite and increasing (range_min " +
+                        format_value(o.range_min) + ", range_max " + format_value(o.range_max) +
+                        ")");
+    r.lo = o.range_min, r.hi = o.range_max;
+    for (double x : finite) r.clipped_low |= x < r.lo, r.clipped_high |= x > r.hi;
+    return r;
+  }
+  if (finite.empty()) {
+    if (!o.property.empty()) log_warning("render: property '" + o.property + "' has no finite value");
+    return r;
+  }
+  const auto [mn, mx] = std::minmax_element(finite.begin(), finite.end());
+  r.lo = *mn, r.hi = *mx;
+  if (o.range_mode == RangeMode::Robust && finite.size() > 1) {
+    const double last = static_cast<double>(finite.size() - 1);
+    const double q1 = order_statistic(finite, 0.01 * last);
+    const double q99 = order_statistic(finite, 0.99 * last);
+    const double span = q99 - q1;
+    if (span > 0) {
+      if (r.hi > q99 + span) r.hi = q99, r.clipped_high = true;
+      if (r.lo < q1 - span) r.lo = q1, r.clipped_low = true;
+    }
+  }
+  // A constant property: the same mapping as the coloured PLY export (everything at the low end).
+  if (!(r.lo < r.hi)) r.hi = r.lo + 1;
+  return r;
+}
 
 RenderLayout render_layout(const RenderOptions& o, bool property_is_float) {
   check_options(o);

@@ -9,9 +9,12 @@
 // turntable keeps its scale from view to view.
 //
 // Colouring by `RenderOptions::property`:
-//   - a float (or double) property: its values through `map` over [range_min, range_max] (the
-//     finite values' range by default); non-finite values are drawn gray. A colour bar with the
-//     range and the property's name goes under the views.
+//   - a float (or double) property: its values through `map` over a colour range chosen by
+//     `range_mode` (`color_range`): by default the finite values' min..max, with an end clipped
+//     to the 1st or 99th percentile when a few outliers would stretch it (see RangeMode::Robust);
+//     values beyond the range take its end colours, non-finite values are drawn gray. A colour bar
+//     with the range's end values and the property's name goes under the views; a clipped end's
+//     label reads "<= value" or ">= value" (drawn as one glyph, the mathematical sign).
 //   - `meshsal.seed` (int bit flags): foreground seeds red, background seeds blue, both purple,
 //     the rest light gray, with a key under the views.
 //   - any other int property (ids such as `meshsal.segment`, `meshsal.patch`):
@@ -36,11 +39,30 @@ namespace meshsal {
 /// Parses "white", "black", "gray", "#rrggbb", "rrggbb" or "r,g,b" (0..255); throws OptionError.
 RGB parse_color(const std::string& text);
 
+/// How a float property's values are spread over the colour map (`color_range`).
+enum class RangeMode {
+  /// The finite values' [min, max], but each end separately is clipped to a percentile when it is
+  /// an outlier. With q1 and q99 the 1st and 99th percentiles of the finite values (linear
+  /// interpolation between the sorted values at rank p·(n − 1)) and s = q99 − q1, the span of the
+  /// middle 98 %: the high end is q99 when max > q99 + s, else max; the low end is q1 when
+  /// min < q1 − s, else min. So a map "has outliers" at an end when the 1 % of values beyond the
+  /// percentile reach farther than the whole middle span: a spike does; a uniform, linear or
+  /// normal map does not (normal: max − q99 ≈ 0.55 s at 10⁶ values). Nothing is clipped when
+  /// s = 0 (98 % of the values equal), so that the few others stay visible.
+  Robust,
+  Full,   ///< the finite values' [min, max]
+  Fixed,  ///< [range_min, range_max], which must be finite with range_min < range_max
+};
+
+/// "robust", "full" or "fixed".
+const char* range_mode_name(RangeMode mode);
+
 struct RenderOptions {
   std::string property;              ///< vertex property to colour by; "" = plain shaded surface
   ColorMap map = ColorMap::Viridis;  ///< colour map of a float property
-  double range_min = 0.0;            ///< value drawn with the map's low end (see range_max)
-  double range_max = 0.0;            ///< high end; range_min >= range_max: the finite values' range
+  RangeMode range_mode = RangeMode::Robust;  ///< colour range of a float property
+  double range_min = 0.0;            ///< RangeMode::Fixed: value drawn with the map's low end
+  double range_max = 1.0;            ///< RangeMode::Fixed: value drawn with the map's high end
   int width = 1200;                  ///< image width in pixels, [16, 8192]
   int height = 900;                  ///< image height in pixels, [16, 8192]
   int views = 0;                     ///< 0: front back left right top oblique; [1, 64]: turntable
@@ -58,6 +80,19 @@ struct RenderOptions {
   Vec3 frame_center = Vec3(0, 0, 0); ///< centre of the framed sphere when frame_radius > 0
   double frame_radius = 0.0;         ///< radius of the framed sphere; <= 0: the bounding sphere
 };
+
+/// The values at a colour map's ends, and whether some finite values lie beyond them (they are
+/// drawn with the end's colour and the colour bar's label says "<=" / ">=").
+struct ColorRange {
+  double lo = 0.0, hi = 1.0;  ///< lo < hi always (a constant map c gives [c, c + 1])
+  bool clipped_low = false;   ///< some finite value < lo
+  bool clipped_high = false;  ///< some finite value > hi
+};
+
+/// The colour range `render` uses for these per-vertex values (non-finite values are ignored;
+/// none finite gives [0, 1]). Throws OptionError for a Fixed range that is not finite and
+/// increasing.
+ColorRange color_range(const std::vector<double>& values, const RenderOptions& options = {});
 
 /// An 8-bit RGB picture, rows top to bottom, 3 bytes per pixel.
 struct Image {
@@ -86,7 +121,8 @@ struct RenderLayout {
 /// The layout `render` uses for these options (`property_is_float`: whether a colour bar is drawn).
 RenderLayout render_layout(const RenderOptions& options, bool property_is_float);
 
-/// Renders the mesh. Throws OptionError for options out of range, InputError for a mesh without
+/// Renders the mesh (`log_info` says a float property's colour range and what it clipped).
+/// Throws OptionError for options out of range, InputError for a mesh without
 /// faces or with non-finite points, and for a property that is absent (the message lists the
 /// vertex properties present) or not a number per vertex. Parts of the mesh behind a perspective
 /// camera (possible only with an explicit frame_radius) are not drawn.
