@@ -13,7 +13,11 @@
 #      the paper's sigma2 = 2/300, --background flattest, and the viewing prior in the chain:
 #      --background lowest --height-weight 1), Lee 2005 and |mean curvature| (alone and with the
 #      height prior mixed in, --height-prior 0.5) and the height alone (--height-prior 1), every
-#      metric per mesh and the mean.
+#      metric per mesh and the mean;
+#   5. the protocol (meshsal/evaluation.h): cross-validation by mesh over the option sets of
+#      benchmarks/candidates.txt, 2-fold and 7-fold on the gaze set (alone, then with the feature
+#      points as the second criterion), and the feature-point table (meshsal, |H|, Lee 2005).
+# --protocol-only: section 5 alone (~10 minutes; with --quick: 3 gaze meshes, 2 and 3 folds).
 # --quick: one run per mesh, the scaling series without the 2 M mesh, the quality tables on three
 # gaze meshes: a few minutes. The full report takes ~30-40 minutes on 2 cores.
 # Section 3 (both Markov passes at 3000 patches) is the same in both modes.
@@ -26,6 +30,7 @@ out="$here/REPORT.md"
 data="$root/../shared/data"
 build="$root/build-report"
 jobs=2
+protocol_only=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --quick) quick=1 ;;
@@ -33,7 +38,8 @@ while [ $# -gt 0 ]; do
     --data) data="$2"; shift ;;
     --build) build="$2"; shift ;;
     --jobs) jobs="$2"; shift ;;
-    -h|--help) sed -n '2,19p' "$0"; exit 0 ;;
+    --protocol-only) protocol_only=1 ;;
+    -h|--help) sed -n '2,23p' "$0"; exit 0 ;;
     *) echo "report.sh: unknown argument $1 (see --help)" >&2; exit 64 ;;
   esac
   shift
@@ -45,7 +51,10 @@ else runs_small=5; runs_big=3; sizes="0 1 2"; only=""; fi
 
 echo "report.sh: building in $build (Release)" >&2
 cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release -DMESHSAL_BUILD_TESTS=OFF >/dev/null
-cmake --build "$build" -j"$jobs" --target bench_stages bench_pipeline make_meshes meshsal-eval >/dev/null
+targets="bench_stages bench_pipeline make_meshes meshsal-eval"
+[ $protocol_only = 1 ] && targets="meshsal-eval"
+# shellcheck disable=SC2086
+cmake --build "$build" -j"$jobs" --target $targets >/dev/null
 bench="$build/benchmarks/bench_stages"
 make_meshes="$build/benchmarks/make_meshes"
 eval_app="$build/apps/meshsal-eval"
@@ -59,9 +68,11 @@ emit() { printf '%s\n' "$*" | tee -a "$tmp"; }
 cpu="$(grep -m1 'model name' /proc/cpuinfo 2>/dev/null | sed 's/.*: //' || echo unknown)"
 emit "# meshsal benchmark report"
 emit ""
-emit "$(date -u '+%Y-%m-%d %H:%M UTC'), $(nproc) cores ($cpu), command: \`benchmarks/report.sh$([ $quick = 1 ] && echo ' --quick')\`$([ $quick = 1 ] && echo ' (quick mode: one run each, no 2 M mesh, 3 gaze meshes)')."
+emit "$(date -u '+%Y-%m-%d %H:%M UTC'), $(nproc) cores ($cpu), command: \`benchmarks/report.sh$([ $quick = 1 ] && echo ' --quick')$([ $protocol_only = 1 ] && echo ' --protocol-only')\`$([ $quick = 1 ] && echo ' (quick mode: one run each, no 2 M mesh, 3 gaze meshes)')."
 emit ""
 
+cache="$work/cache.$$"   # describe+segment shared by the meshsal runs of this report only
+if [ $protocol_only = 0 ]; then
 header="| mesh | vertices | describe s | segment s | saliency s | smooth s | total s | peak MiB | lee2005 s |"
 rule="|---|---|---|---|---|---|---|---|---|"
 
@@ -160,7 +171,6 @@ emit "KLD: lower is better; \"failed\": the map could not be computed (solver er
 emit "--height-prior 1\" is the height along +y alone (the viewing prior, meshsal/prior.h)."
 emit ""
 summary=()
-cache="$work/cache.$$"   # describe+segment shared by the two meshsal runs of this report only
 for cfg in "meshsal|" "meshsal|--sigma2 0.006667" "meshsal|--background flattest" \
            "meshsal|--background lowest --height-weight 1" "lee2005|" "curvature|" \
            "lee2005|--height-prior 0.5" "curvature|--height-prior 0.5" "curvature|--height-prior 1"; do
@@ -180,6 +190,37 @@ emit "| method | LCC | LCC area | AUC | NSS | KLD |"
 emit "|---|---|---|---|---|---|"
 for l in "${summary[@]}"; do emit "$l"; done
 emit ""
+fi  # protocol_only
+
+# ---- 5. the protocol ----------------------------------------------------------------------------
+emit "## 5. The protocol: cross-validation by mesh, and feature points"
+emit ""
+emit "\`meshsal-eval --dataset ../shared/data/gaze --folds K --candidates benchmarks/candidates.txt"
+emit "[--featurepoints ../shared/data/featurepoints --meshes ../shared/data/meshes] $only\`: meshes sorted by"
+emit "name, mesh i in fold i mod K; each fold's set is chosen on the other folds' meshes by mean LCC"
+emit "(mean AUC breaks a tie); with the feature points, only among the sets whose mean feature-point"
+emit "percentile on the training feature-point meshes is within 0.05 of the best (docs/evaluation.md)."
+emit ""
+if [ $quick = 1 ]; then fold_list="2 3"; else fold_list="2 7"; fi
+for k in $fold_list; do
+  for fp in "" "--featurepoints $data/featurepoints --meshes $data/meshes"; do
+    echo "report.sh: cross-validation, $k folds ${fp:+with feature points}" >&2
+    emit "### $k folds$([ -n "$fp" ] && echo ', feature points as the second criterion')"
+    emit ""
+    # shellcheck disable=SC2086
+    while IFS= read -r l; do emit "$l"; done < <("$eval_app" --dataset "$data/gaze" --folds "$k" \
+      --candidates "$here/candidates.txt" $fp $only --quiet --cache "$cache")
+  done
+done
+emit "### Feature points (../shared/data/featurepoints, 11 PSB meshes)"
+emit ""
+for m in meshsal curvature lee2005; do
+  echo "report.sh: feature points, $m" >&2
+  emit "#### $m"
+  emit ""
+  while IFS= read -r l; do emit "$l"; done < <("$eval_app" --featurepoints "$data/featurepoints" \
+    --meshes "$data/meshes" --method "$m" --quiet --cache "$cache" | tail -n +3)
+done
 
 rm -rf "$cache"
 mv "$tmp" "$out"
