@@ -251,14 +251,17 @@ TEST_CASE("render: --range fixes the colour range, the old --range-min/--range-m
   REQUIRE(run_command(r + d + "a.png --range 0 1" + common) == 0);
   REQUIRE(run_command(r + d + "b.png --range-min 0 --range-max 1" + common) == 0);
   REQUIRE(run_command(r + d + "c.png --range 0.2 0.8" + common) == 0);
-  REQUIRE(run_command(r + d + "robust.png" + common) == 0);
-  REQUIRE(run_command(r + d + "full.png --range-mode full" + common) == 0);
   CHECK(bytes_of(d + "a.png") == bytes_of(d + "b.png"));
   CHECK(bytes_of(d + "a.png") != bytes_of(d + "c.png"));
-  // the bunny's map spans [0, 1] with no outlier: robust keeps the full range
-  CHECK(bytes_of(d + "robust.png") == bytes_of(d + "full.png"));
-  CHECK(bytes_of(d + "robust.png") == bytes_of(d + "a.png"));
+  // -v says which range was used (whether robust clips depends on the map: test_render checks it)
   std::string err;
+  const std::string verbose = " -p meshsal.saliency --width 160 --height 120 -v 2>&1 >/dev/null";
+  REQUIRE(run_command(r + d + "robust.png" + verbose, &err) == 0);
+  CHECK_THAT(err, Catch::Contains("colour range [") && Catch::Contains("(robust"));
+  REQUIRE(run_command(r + d + "full.png --range-mode full" + verbose, &err) == 0);
+  CHECK_THAT(err, Catch::Contains("(full)"));
+  REQUIRE(run_command(r + d + "c.png --range 0.2 0.8" + verbose, &err) == 0);
+  CHECK_THAT(err, Catch::Contains("colour range [0.2, 0.8] (fixed"));
   CHECK(run_command(r + d + "x.png --range 0 1 --range-mode full" + common + " 2>&1", &err) == 64);
   CHECK(run_command(r + d + "x.png --range-mode fixed" + common + " 2>&1", &err) == 64);
 }
