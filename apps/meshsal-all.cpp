@@ -1,11 +1,12 @@
-// meshsal IN OUT: the whole job, describe → segment → saliency → smooth in one process, with every
-// stage's flags (built from meshsal-all.cpp: the target name `meshsal` is the library's). The
+// meshsal IN OUT: the whole job, describe → segment → saliency → smooth (and the fusion that makes
+// the default map, fusion.h) in one process, with every stage's flags (built from meshsal-all.cpp: the target name `meshsal` is the library's). The
 // result is the same as piping the four stage executables:
 //   meshsal-describe IN - | meshsal-segment - - | meshsal-saliency - - | meshsal-smooth - OUT
 #include "cli.h"
 
 #include "options_baselines.h"
 #include "options_describe.h"
+#include "options_fusion.h"
 #include "options_prior.h"
 #include "options_render.h"
 #include "options_saliency.h"
@@ -16,6 +17,7 @@
 #include <meshsal/baselines.h>
 #include <meshsal/describe.h>
 #include <meshsal/error.h>
+#include <meshsal/fusion.h>
 #include <meshsal/io.h>
 #include <meshsal/log.h>
 #include <meshsal/render.h>
@@ -44,6 +46,7 @@ int main(int argc, char** argv) {
   render_options.property = "meshsal.saliency";
   cli::Method method = cli::Method::Meshsal;
   cli::PriorFlags prior;
+  cli::FusionFlags fusion;
   cli::add_input_output(app, input, output, "Output .om, .ply or .txt file, - for .om on stdout");
   app.add_option("--keep", keep, "Also write each stage's .om (describe.om, segment.om, saliency.om) "
                                  "into this folder (created if absent)");
@@ -51,6 +54,7 @@ int main(int argc, char** argv) {
   cli::add_segment_options(app, segment_options);
   cli::add_saliency_options(app, saliency_options);
   cli::add_smooth_options(app, smooth_options);
+  cli::add_fusion_options(app, fusion);
   cli::add_method_option(app, method);  // the baselines write the same meshsal.saliency
   cli::add_lee2005_options(app, lee_options);
   cli::add_prior_options(app, prior);  // after any method; its --up is the render group's
@@ -77,6 +81,7 @@ int main(int argc, char** argv) {
     auto stage_done = [&](const Mesh& m, const char* stage) {
       if (!keep.empty()) write_mesh(m, (std::filesystem::path(keep) / (std::string(stage) + ".om")).string());
     };
+    const FusionOptions fusion_options = fusion.resolved();  // a bad weights file fails before the work
     Timer total;
     Mesh mesh;
     read_mesh(input, mesh);
@@ -93,6 +98,7 @@ int main(int argc, char** argv) {
     saliency(mesh, saliency_options);
     stage_done(mesh, "saliency");
     smooth(mesh, smooth_options);
+    if (fusion.enabled()) fuse(mesh, fusion_options);
     finish(mesh);
     std::ostringstream msg;
     msg << "meshsal: " << mesh.n_vertices() << " vertices in " << total.seconds() << " s";

@@ -17,6 +17,7 @@
 
 #include "options_baselines.h"
 #include "options_describe.h"
+#include "options_fusion.h"
 #include "options_prior.h"
 #include "options_saliency.h"
 #include "options_segment.h"
@@ -260,6 +261,7 @@ struct Settings {
   SmoothOptions smooth;
   Lee2005Options lee;
   cli::PriorFlags prior;
+  cli::FusionFlags fusion;
 };
 
 /// The stage groups (describe, segment, saliency, smooth, lee2005, prior, --up): the command line
@@ -271,6 +273,7 @@ void add_stage_options(CLI::App& app, Settings& s) {
   cli::add_smooth_options(app, s.smooth);
   cli::add_lee2005_options(app, s.lee);
   cli::add_prior_options(app, s.prior);
+  cli::add_fusion_options(app, s.fusion);
   cli::add_up_option(&app, s.prior.up);
 }
 
@@ -299,6 +302,8 @@ MethodSettings method_settings(const Settings& s, const std::string& salt) {
   m.smooth = s.smooth;
   m.lee = s.lee;
   m.prior = {s.prior.enabled() ? s.prior.weight : 0.0, s.prior.up};
+  m.fusion = s.fusion.enabled();
+  m.fusion_options = s.fusion.resolved();
   m.cache_salt = salt;
   return m;
 }
@@ -629,6 +634,76 @@ void run_cv(const CvInput& in, const CrossValidationOptions& co, const std::stri
     });
 }
 
+/// --train-fusion: weights on every mesh (written to `out`), and with `folds` their CV.
+void run_train_fusion(const std::vector<GazeItem>& gaze, const MethodSettings& ms, const EvaluationOptions& eo,
+                      std::size_t folds, double ridge, const std::string& out) {
+  if (ms.method != SaliencyMethod::Meshsal) throw OptionError("--train-fusion fits the meshsal method's fusion");
+  if (folds == 1 || folds > gaze.size())
+    throw OptionError("--folds " + std::to_string(folds) + ": must be between 2 and the " +
+                      std::to_string(gaze.size()) + " meshes");
+  std::vector<FusionSample> samples;
+  for (std::size_t i = 0; i < gaze.size(); ++i) {
+    log_info("[" + std::to_string(i + 1) + "/" + std::to_string(gaze.size()) + "] " + gaze[i].name + ": cues");
+    samples.push_back(fusion_sample(gaze[i], ms, eo));
+  }
+  auto fit = [&](const std::vector<std::size_t>& idx) {
+    std::vector<std::vector<double>> X, y;
+    for (std::size_t i : idx) X.push_back(samples[i].cues), y.push_back(samples[i].ground_truth);
+    return train_fusion(X, y, ridge);
+  };
+  std::vector<std::size_t> all(samples.size());
+  for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
+  const auto w = fit(all);
+  write_fusion_weights(w, out);
+  std::printf("fusion weights fitted on all %zu meshes (written to %s):\n", samples.size(), out.c_str());
+  const auto& names = fusion_cue_names();
+  for (int k = 0; k < kFusionCues; ++k) std::printf("  %-24s %+.4f\n", names[std::size_t(k)], w[std::size_t(k)]);
+  if (folds == 0) return;
+  // the baselines on the same meshes, for the per-fold comparison
+  MethodSettings curv = ms, lee = ms;
+  curv.method = SaliencyMethod::Curvature, lee.method = SaliencyMethod::Lee2005;
+  curv.prior.weight = lee.prior.weight = 0.0;
+  const auto gc = evaluate_gaze(gaze, curv, eo), gl = evaluate_gaze(gaze, lee, eo);
+  const auto fold_of = round_robin_folds(samples.size(), folds);
+  std::vector<double> lcc(samples.size(), kNaN), aucv(samples.size(), kNaN);
+  std::printf("\ncross-validation by mesh, %zu folds (weights fitted on the other folds; held-out means):\n", folds);
+  std::printf("| fold | held-out meshes | fusion LCC | fusion AUC | |H| LCC | |H| AUC | Lee LCC | Lee AUC |\n");
+  std::printf("|---|---|---|---|---|---|---|---|\n");
+  double sum[6] = {0, 0, 0, 0, 0, 0};
+  for (std::size_t f = 0; f < fold_of.size(); ++f) {
+    std::vector<std::size_t> train_idx;
+    for (std::size_t g = 0; g < fold_of.size(); ++g)
+      if (g != f) train_idx.insert(train_idx.end(), fold_of[g].begin(), fold_of[g].end());
+    std::sort(train_idx.begin(), train_idx.end());
+    const auto wf = fit(train_idx);
+    double m[6] = {0, 0, 0, 0, 0, 0};
+    std::string held;
+    for (std::size_t i : fold_of[f]) {
+      const auto map = fused_map(samples[i], wf);
+      const MetricScores sc = score(map, samples[i].ground_truth, &samples[i].areas, eo.metrics);
+      lcc[i] = sc.lcc, aucv[i] = sc.auc;
+      const double v[6] = {sc.lcc, sc.auc, gc[i].scores.lcc, gc[i].scores.auc, gl[i].scores.lcc, gl[i].scores.auc};
+      for (int k = 0; k < 6; ++k) m[k] += v[k] / double(fold_of[f].size());
+      held += (held.empty() ? "" : " ") + samples[i].name;
+    }
+    std::printf("| %zu | %s |", f + 1, held.c_str());
+    for (int k = 0; k < 6; ++k) std::printf(" %s |", num(m[k], 3).c_str()), sum[k] += m[k] / double(fold_of.size());
+    std::printf("\n");
+  }
+  std::printf("| mean of the folds | |");
+  for (int k = 0; k < 6; ++k) std::printf(" %s |", num(sum[k], 3).c_str());
+  std::printf("\n\nper mesh (held out):\n| mesh | fusion LCC | fusion AUC | |H| LCC | |H| AUC | Lee LCC | Lee AUC |\n|---|---|---|---|---|---|---|\n");
+  double pooled[2] = {0, 0};
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    std::printf("| %s | %s | %s | %s | %s | %s | %s |\n", samples[i].name.c_str(), num(lcc[i], 3).c_str(),
+                num(aucv[i], 3).c_str(), num(gc[i].scores.lcc, 3).c_str(), num(gc[i].scores.auc, 3).c_str(),
+                num(gl[i].scores.lcc, 3).c_str(), num(gl[i].scores.auc, 3).c_str());
+    pooled[0] += lcc[i] / double(samples.size()), pooled[1] += aucv[i] / double(samples.size());
+  }
+  std::printf("\ncross-validated fusion over the %zu held-out meshes: LCC %s, AUC %s\n", samples.size(),
+              num(pooled[0], 3).c_str(), num(pooled[1], 3).c_str());
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -647,6 +722,8 @@ int main(int argc, char** argv) {
   std::string featurepoints, meshes_dir, candidates;
   std::vector<std::string> only;
   std::size_t folds = 0;
+  std::string train;
+  double ridge = 1.0;
   cli::CommonOptions common;
   Settings s;
   EvaluationOptions eo;
@@ -687,18 +764,31 @@ int main(int argc, char** argv) {
                  "feature-point percentile on the training feature-point meshes is within this of the best")
       ->capture_default_str()
       ->check(cli::non_negative());
+  app.add_option("--train-fusion", train,
+                 "With --dataset: fit the fusion's weights (fusion.h) on every mesh and write them to "
+                 "this file; with --folds K also their cross-validation (weights fitted on the other "
+                 "folds, scored on each held-out fold, beside |H| and Lee 2005)");
+  app.add_option("--ridge", ridge, "--train-fusion: ridge added to the normal equations")
+      ->capture_default_str()
+      ->check(cli::non_negative());
   add_stage_options(app, s);
   cli::add_common_options(app, common);
   return cli::run(app, argc, argv, [&] {
     cli::apply_common_options(common);
     const std::string salt = typed_flags(app);
     const MethodSettings ms = method_settings(s, salt);
-    const bool cv = folds > 0 || !candidates.empty();
+    const bool cv = (folds > 0 && train.empty()) || !candidates.empty();
     if (!featurepoints.empty() != !meshes_dir.empty()) throw OptionError("--featurepoints and --meshes go together");
-    if (!dataset.empty() || !featurepoints.empty() || cv) {
+    if (!dataset.empty() || !featurepoints.empty() || cv || !train.empty()) {
       if (!map_path.empty() || !gt_path.empty()) throw OptionError("--dataset and --featurepoints take no MAP or GT");
       // Dataset mode shows its per-mesh progress unless --quiet.
       if (!common.quiet && log_level() < LogLevel::Info) set_log_level(LogLevel::Info);
+      if (!train.empty()) {
+        if (dataset.empty() || !candidates.empty() || !featurepoints.empty() || eo.diagnose)
+          throw OptionError("--train-fusion takes --dataset (and --folds for its cross-validation), nothing else");
+        run_train_fusion(gaze_dataset(dataset, only), ms, eo, folds, ridge, train);
+        return;
+      }
       if (cv) {
         if (folds == 0 || candidates.empty() || dataset.empty())
           throw OptionError("cross-validation needs --dataset, --folds and --candidates");

@@ -72,6 +72,7 @@ emit "$(date -u '+%Y-%m-%d %H:%M UTC'), $(nproc) cores ($cpu), command: \`benchm
 emit ""
 
 cache="$work/cache.$$"   # describe+segment shared by the meshsal runs of this report only
+mkdir -p "$cache"
 if [ $protocol_only = 0 ]; then
 header="| mesh | vertices | describe s | segment s | saliency s | smooth s | total s | peak MiB | lee2005 s |"
 rule="|---|---|---|---|---|---|---|---|---|"
@@ -203,6 +204,18 @@ emit "percentile on the training feature-point meshes is within 0.05 of the best
 emit ""
 if [ $quick = 1 ]; then fold_list="2 3"; else fold_list="2 7"; fi
 for k in $fold_list; do
+  echo "report.sh: the fusion's cross-validation, $k folds" >&2
+  emit "### The default map (the fusion), $k folds: weights refitted on the other folds"
+  emit ""
+  emit "\`meshsal-eval --dataset ../shared/data/gaze --train-fusion W --folds $k\` (meshsal/fusion.h; the"
+  emit "weights built in are the fit on every mesh, so this is the only figure of the default map that"
+  emit "counts here)."
+  emit ""
+  # shellcheck disable=SC2086
+  while IFS= read -r l; do emit "$l"; done < <("$eval_app" --dataset "$data/gaze" --folds "$k" \
+    --train-fusion "$cache/weights-$k.txt" $only --quiet --cache "$cache")
+done
+for k in $fold_list; do
   for fp in "" "--featurepoints $data/featurepoints --meshes $data/meshes"; do
     echo "report.sh: cross-validation, $k folds ${fp:+with feature points}" >&2
     emit "### $k folds$([ -n "$fp" ] && echo ', feature points as the second criterion')"
@@ -214,12 +227,16 @@ for k in $fold_list; do
 done
 emit "### Feature points (../shared/data/featurepoints, 11 PSB meshes)"
 emit ""
-for m in meshsal curvature lee2005; do
+emit "The default map's weights were fitted on the gaze meshes only: on these meshes every row is out"
+emit "of sample."
+emit ""
+for m in "--method meshsal" "--preset paper" "--method curvature" "--method lee2005"; do
   echo "report.sh: feature points, $m" >&2
-  emit "#### $m"
+  emit "#### \`$m\`$([ "$m" = "--method meshsal" ] && echo ' (the default: the fusion)')"
   emit ""
+  # shellcheck disable=SC2086
   while IFS= read -r l; do emit "$l"; done < <("$eval_app" --featurepoints "$data/featurepoints" \
-    --meshes "$data/meshes" --method "$m" --quiet --cache "$cache" | tail -n +3)
+    --meshes "$data/meshes" $m --quiet --cache "$cache" | tail -n +3)
 done
 
 rm -rf "$cache"

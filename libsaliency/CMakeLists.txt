@@ -47,7 +47,11 @@ meshsal_add_module(smooth SOURCES src/smooth.cpp DEPENDS core PRIVATE_LIBS CHOLM
 meshsal_add_module(render SOURCES src/render.cpp src/font5x7.cpp DEPENDS core export PRIVATE_LIBS PNG::PNG)
 meshsal_add_module(eval SOURCES src/metrics.cpp DEPENDS core)
 meshsal_add_module(prior SOURCES src/prior.cpp DEPENDS core)
-meshsal_add_module(evaluation SOURCES src/evaluation.cpp DEPENDS core describe segment saliency smooth baselines prior eval export)
+# the default map: the chain's map fused with curvature and descriptor contrasts (fusion.h)
+meshsal_add_module(fusion SOURCES src/fusion.cpp DEPENDS core describe baselines smooth)
+# its contrast rows (exp and sqrt, simd.h clones) vectorise only without errno and trapping math
+set_source_files_properties(src/fusion.cpp PROPERTIES COMPILE_OPTIONS "-O3;-fno-trapping-math;-fno-math-errno")
+meshsal_add_module(evaluation SOURCES src/evaluation.cpp DEPENDS core describe segment saliency smooth baselines prior eval export fusion)
 
 add_library(meshsal INTERFACE)
 add_library(meshsal::meshsal ALIAS meshsal)

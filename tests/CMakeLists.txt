@@ -31,12 +31,13 @@ meshsal_add_test(segment segment describe)
 meshsal_add_test(render render)
 meshsal_add_test(saliency saliency)
 meshsal_add_test(smooth smooth)
+meshsal_add_test(fusion fusion describe segment saliency smooth prior)
 meshsal_add_test(metrics eval)
 meshsal_add_test(baselines baselines eval)
 meshsal_add_test(prior prior baselines smooth eval)
 meshsal_add_test(evaluation evaluation baselines export)   # runs meshsal-eval too when built
-meshsal_add_test(pipeline describe segment saliency smooth)   # runs the built executables too
-meshsal_add_test(cli core)   # runs the built executables
+meshsal_add_test(pipeline describe segment saliency smooth fusion)   # runs the built executables too
+meshsal_add_test(cli core export)   # runs the built executables
 if(MESHSAL_BUILD_APPS)
   add_dependencies(test_cli ${MESHSAL_APP_TARGETS})
 endif()

@@ -1,7 +1,9 @@
 // The executables as a user runs them: pipes, exit codes, clean stdout, untouched inputs.
 #include "helpers.h"
 
+#include <meshsal/export.h>
 #include <meshsal/io.h>
+#include <meshsal/properties.h>
 
 #include <algorithm>
 #include <array>
@@ -108,6 +110,14 @@ TEST_CASE("help: --help documents every option with its default from the library
     CHECK_THAT(help, Catch::Contains(s));
   REQUIRE(run_command(app("meshsal-saliency") + " --help", &help) == 0);
   for (const char* s : {"--height-weight", "--up", "--curvature-weight"}) CHECK_THAT(help, Catch::Contains(s));
+  // the fusion that makes the default map, and its training
+  for (const char* tool : {"meshsal", "meshsal-smooth", "meshsal-eval"}) {
+    REQUIRE(run_command(app(tool) + " --help", &help) == 0);
+    for (const char* s : {"--preset", "NAME=default", "--fusion-weights", "--coarse-radius", "0.06",
+                          "--coarse-max-vertices", "30000", "--coarse-samples", "3000"})
+      CHECK_THAT(help, Catch::Contains(s));
+  }
+  CHECK_THAT(help, Catch::Contains("--train-fusion"));  // meshsal-eval's
   // one flag, one meaning: no tool lists a flag twice (CLI11 lets two option groups hold the same
   // name, and the first one then takes every value)
   for (const char* tool : {"meshsal", "meshsal-eval", "meshsal-describe", "meshsal-segment", "meshsal-saliency",
@@ -166,6 +176,46 @@ TEST_CASE("a height prior of 1 writes the height along --up, in the file's verte
   CHECK(run_command(app("meshsal-smooth") + " - " + out + " --up w 2>&1 >/dev/null < /dev/null", &err) == 64);
   CHECK(run_command(app("meshsal-eval") + " " + out + " " + out + " --height-prior 0.5 2>&1 >/dev/null", &err) == 64);
   CHECK_THAT(err, Catch::Contains("--dataset"));
+}
+
+TEST_CASE("the default map is the fusion, and --preset paper writes the chain map it keeps") {
+  const std::string dir = temp_dir(), fused = dir + "/cli_fused.om", paper = dir + "/cli_paper.txt";
+  REQUIRE(run_command(app("meshsal") + " " + bundled_mesh() + " " + fused + kQuiet) == 0);
+  REQUIRE(run_command(app("meshsal") + " " + bundled_mesh() + " " + paper + " --preset paper" + kQuiet) == 0);
+  meshsal::Mesh m;
+  meshsal::read_mesh(fused, m);
+  CHECK_FALSE(meshsal::run_record(m, "fusion").empty());
+  const std::vector<double> chain = meshsal::source_values(m, "meshsal.saliency_chain"),
+                            map = meshsal::source_values(m, "meshsal.saliency");
+  std::ifstream f(paper);
+  double x;
+  std::size_t i = 0, wrong = 0, same = 0;
+  while (f >> x) {
+    REQUIRE(i < chain.size());
+    wrong += std::abs(x - chain[i]) > 1e-6;  // the .txt holds 9 digits
+    same += std::abs(map[i] - chain[i]) < 1e-6;
+    ++i;
+  }
+  CHECK(i == chain.size());
+  CHECK(wrong == 0);
+  CHECK(same < chain.size() / 10);  // the fused map is another map
+  // a weights file replaces the built-in weights; a bad one is a one-line error before any work
+  const std::string w = dir + "/cli_weights.txt", only_chain = dir + "/cli_chain.txt";
+  write_text(w, "curvature 0\nlog_curvature 0\nchain 1\nforeground 0\ndistance 0\nrarity 0\n"
+                "global_contrast 0\nlocal_contrast 0\ncoarse_distance 0\ncoarse_rarity 0\n"
+                "coarse_global_contrast 0\ncoarse_local_contrast 0\n");
+  REQUIRE(run_command(app("meshsal") + " " + bundled_mesh() + " " + only_chain + " --fusion-weights " + w + kQuiet) == 0);
+  std::ifstream g(only_chain), p(paper);
+  double a, b;
+  std::size_t differ = 0;
+  while (g >> a && p >> b) differ += std::abs(a - b) > 1e-6;  // the chain's map is already in [0,1]
+  CHECK(differ == 0);
+  write_text(w, "chain 1\n");
+  std::string err;
+  CHECK(run_command(app("meshsal") + " " + bundled_mesh() + " " + only_chain + " --fusion-weights " + w +
+                        " 2>&1 >/dev/null", &err) == 65);
+  CHECK(count_lines(err) == 1);
+  CHECK_THAT(err, Catch::Contains("no weight for cue"));
 }
 
 TEST_CASE("CHOLMOD's messages never reach stdout, where the mesh bytes go") {

@@ -3,6 +3,7 @@
 #include "helpers.h"
 
 #include <meshsal/describe.h>
+#include <meshsal/fusion.h>
 #include <meshsal/io.h>
 #include <meshsal/properties.h>
 #include <meshsal/saliency.h>
@@ -27,11 +28,12 @@ namespace {
 // resolutions), which is why it is not the default. See docs/saliency.md.
 SaliencyOptions wide_sigma() { return SaliencyOptions(); }
 
-std::vector<double> final_map(Mesh& m, const SaliencyOptions& so = {}) {
+std::vector<double> final_map(Mesh& m, const SaliencyOptions& so = {}, bool fused = false) {
   describe(m);
   segment(m);
   saliency(m, so);
   smooth(m);
+  if (fused) fuse(m);
   auto h = props::find(m, props::saliency).value();
   std::vector<double> s;
   for (auto v : m.vertices()) s.push_back(m.property(h, v));
@@ -82,6 +84,23 @@ TEST_CASE("a rotated, translated, scaled copy gets the same map") {
   const double r = pearson(sa, sb, sa.size());
   INFO("per-vertex Pearson " << r);
   CHECK(r >= 0.95);
+}
+
+TEST_CASE("the default (fused) map of real meshes does not depend on the file's axes") {
+  // rotation, translation and uniform scale; the patches differ slightly between the copies
+  // (Ncut and patch growth round differently), which the fusion's smoothing of its patch cues
+  // absorbs: measured 0.995 (hand) and 0.999 (bird)
+  for (const char* name : {"psb_241_bird.off", "psb_181_hand.off"}) {
+    const std::string path = test::shared_mesh(name);
+    MESHSAL_REQUIRE_DATA(path);
+    Mesh a;
+    read_mesh(path, a);
+    Mesh b = test::transformed(a, 5, 0.37, Vec3(-3, 8, 1));
+    const std::vector<double> sa = final_map(a, {}, true), sb = final_map(b, {}, true);
+    const double r = pearson(sa, sb, sa.size());
+    INFO(name << ": per-vertex Pearson " << r);
+    CHECK(r >= 0.99);
+  }
 }
 
 TEST_CASE("the same shape at two resolutions agrees at the coarse vertices") {

@@ -1,6 +1,7 @@
 // The README's "Using the library": the whole job on the mesh named on the command line.
 #include <meshsal/describe.h>
 #include <meshsal/export.h>
+#include <meshsal/fusion.h>
 #include <meshsal/io.h>
 #include <meshsal/saliency.h>
 #include <meshsal/segment.h>
@@ -22,7 +23,8 @@ int main(int argc, char** argv) {
     meshsal::describe(mesh);             // each stage: a function and an options struct
     meshsal::segment(mesh);
     meshsal::saliency(mesh);
-    meshsal::smooth(mesh);
+    meshsal::smooth(mesh);               // the chain's map: the paper's method
+    meshsal::fuse(mesh);                 // the default map: the chain fused with other cues
     std::vector<double> s = meshsal::source_values(mesh, "meshsal.saliency");  // <meshsal/export.h>
     std::cout << s.size() << " values\n";
   } catch (const std::exception& e) {

@@ -72,6 +72,8 @@ void write_map(Mesh& mesh, const std::vector<double>& map) {
   const auto h = props::get_or_add(mesh, props::saliency);
   for (auto v : mesh.vertices()) mesh.property(h, v) = static_cast<float>(map[static_cast<std::size_t>(v.idx())]);
   remove_run_record(mesh, "prior");  // a new map: no prior in it (prior.h)
+  remove_run_record(mesh, "fusion");  // nor a fusion (fusion.h)
+  props::remove(mesh, props::saliency_chain);
 }
 
 double mean_abs(const std::vector<double>& h, const std::vector<char>& active) {

@@ -273,10 +273,11 @@ struct Workspace {
 }  // namespace
 
 std::vector<float> zernike_descriptors(const Mesh& mesh, const DescribeOptions& opt,
-                                       double* radius_used) {
+                                       double* radius_used, const std::vector<unsigned char>* only) {
   check_options(opt);
   if (mesh.n_faces() == 0) throw InputError("describe: the mesh has no faces");
   const std::size_t nv = mesh.n_vertices(), nf = mesh.n_faces();
+  if (only && only->size() != nv) throw OptionError("describe: the vertex selection has the wrong length");
   const double scale = mesh_scale(mesh);
   double r = opt.absolute_radius > 0 ? opt.absolute_radius : opt.radius * scale;
   if (opt.reading == RadiusReading::Side) r *= 0.5;  // the square's half side
@@ -418,6 +419,14 @@ std::vector<float> zernike_descriptors(const Mesh& mesh, const DescribeOptions& 
     for (std::ptrdiff_t cell_id = 0; cell_id < static_cast<std::ptrdiff_t>(n_cells); ++cell_id) {
       const int begin = grid.cell_begin(cell_id), end = grid.cell_begin(cell_id + 1);
       if (begin == end) continue;
+      if (only) {  // a cell without a wanted member gathers nothing
+        bool any = false;
+        for (int k = begin; k < end && !any; ++k) any = (*only)[static_cast<std::size_t>(order[k])] != 0;
+        if (!any) {
+          progress.advance(static_cast<std::size_t>(end - begin));
+          continue;
+        }
+      }
       const int stamp = static_cast<int>(cell_id);
       Vec3 lo = g_pts[begin], hi = lo;
       for (int k = begin; k < end; ++k) lo.minimize(g_pts[k]), hi.maximize(g_pts[k]);
@@ -492,6 +501,7 @@ std::vector<float> zernike_descriptors(const Mesh& mesh, const DescribeOptions& 
 
       for (int m_idx = begin; m_idx < end; ++m_idx) {
         const int vi = order[m_idx];
+        if (only && !(*only)[static_cast<std::size_t>(vi)]) continue;  // its row stays 0
         const Vec3 c = g_pts[m_idx];
         const Vec3 cl = (c - centre) * inv_r;
         const float cx = static_cast<float>(cl[0]), cy = static_cast<float>(cl[1]), cz = static_cast<float>(cl[2]);

@@ -246,12 +246,42 @@ void compute_map(Mesh& mesh, const std::string& mesh_path, const std::string& na
     describe_and_segment(mesh, mesh_path, name, s, cache);
     saliency(mesh, s.saliency);
     smooth(mesh, s.smooth);
+    if (s.fusion) fuse(mesh, s.fusion_options);
   } else {
     read_mesh(mesh_path, mesh);
     if (s.method == SaliencyMethod::Lee2005) lee2005(mesh, s.lee);
     else curvature_saliency(mesh);
   }
   if (s.prior.weight > 0.0) height_prior(mesh, s.prior);
+}
+
+FusionSample fusion_sample(const GazeItem& item, const MethodSettings& settings, const EvaluationOptions& o) {
+  if (settings.method != SaliencyMethod::Meshsal) throw OptionError("the fusion is trained on the meshsal method's cues");
+  MethodSettings chain = settings;
+  chain.fusion = false;
+  chain.prior.weight = 0.0;
+  Mesh mesh;
+  compute_map(mesh, item.mesh, item.name, chain, o.cache);
+  FusionSample s;
+  s.name = item.name;
+  s.ground_truth = read_values_txt(item.ground_truth);
+  const std::size_t n = source_vertex_count(mesh);
+  if (s.ground_truth.size() != n)
+    throw InputError(item.name + ": the ground truth has " + std::to_string(s.ground_truth.size()) +
+                     " values for " + std::to_string(n) + " vertices");
+  const std::vector<double> all = fusion_cues(mesh, settings.fusion_options);
+  s.cues.assign(all.begin(), all.begin() + static_cast<std::ptrdiff_t>(n * kFusionCues));  // 0..n-1: the file's
+  s.areas = vertex_areas(mesh);
+  return s;
+}
+
+std::vector<double> fused_map(const FusionSample& sample, const std::array<double, kFusionCues>& w) {
+  const std::size_t n = sample.ground_truth.size();
+  std::vector<double> m(n, 0.0);
+  for (std::size_t i = 0; i < n; ++i)
+    for (int k = 0; k < kFusionCues; ++k) m[i] += w[static_cast<std::size_t>(k)] * sample.cues[i * kFusionCues + static_cast<std::size_t>(k)];
+  minmax_normalise(m, std::vector<char>(n, 1));
+  return m;
 }
 
 // ---- gaze dataset --------------------------------------------------------------------------------

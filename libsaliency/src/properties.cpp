@@ -26,10 +26,10 @@ PropertyInfo info(const P& p) {
 std::vector<PropertyInfo> contract() {
   return {info(source_vertex),       info(zernike),          info(segment),
           info(patch),               info(saliency_background), info(saliency_foreground),
-          info(seed),                info(saliency),         info(format_version),
-          info(source_vertex_count), info(run_describe),     info(run_segment),
-          info(run_saliency),        info(run_smooth),
-          info(run_prior)};
+          info(seed),                info(saliency),         info(saliency_chain),
+          info(format_version),      info(source_vertex_count), info(run_describe),
+          info(run_segment),         info(run_saliency),     info(run_smooth),
+          info(run_fusion),          info(run_prior)};
 }
 
 std::optional<std::string> stored_type(const Mesh& mesh, Entity entity, const std::string& name) {

@@ -5,6 +5,7 @@
 #include <meshsal/properties.h>
 #include <meshsal/saliency.h>
 
+#include "fastmath.h"
 #include "simd.h"
 
 #include <algorithm>
@@ -18,6 +19,8 @@
 namespace meshsal {
 
 namespace {
+
+using detail::exp_nonpositive;
 
 void check_options(const SaliencyOptions& o) {
   if (!(o.sigma2 > 0.0) || !std::isfinite(o.sigma2)) throw OptionError("saliency: sigma2 must be > 0");
@@ -54,39 +57,6 @@ void squared_distance_row(const std::vector<double>& zt, int n, std::size_t dim,
       out[j - j0] += t * t;
     }
   }
-}
-
-// exp(x) in double for x ≤ 0, in a form the compiler vectorises (std::exp is a call per value):
-// x = k·ln 2 + r with |r| ≤ ln 2 / 2 (k by rounding through 1.5·2⁵², ln 2 split in two parts),
-// exp(r) by its Taylor series to degree 13 (truncation < 1e-17 relative), 2^k built from the
-// exponent bits. Within 2 ulp of std::exp; 0 below −708 (where 2^k would be subnormal).
-inline double exp_nonpositive(double x) {
-  constexpr double log2e = 1.4426950408889634, ln2_hi = 0.693145751953125, ln2_lo = 1.4286068203094173e-06;
-  constexpr double shifter = 6755399441055744.0;  // 1.5·2⁵²: adding it rounds to an integer
-  const double t = x * log2e + shifter;
-  const double k = t - shifter;
-  const double r = (x - k * ln2_hi) - k * ln2_lo;
-  double p = 1.0 / 6227020800.0;  // 1/13!
-  p = p * r + 1.0 / 479001600.0;
-  p = p * r + 1.0 / 39916800.0;
-  p = p * r + 1.0 / 3628800.0;
-  p = p * r + 1.0 / 362880.0;
-  p = p * r + 1.0 / 40320.0;
-  p = p * r + 1.0 / 5040.0;
-  p = p * r + 1.0 / 720.0;
-  p = p * r + 1.0 / 120.0;
-  p = p * r + 1.0 / 24.0;
-  p = p * r + 1.0 / 6.0;
-  p = p * r + 0.5;
-  p = p * r + 1.0;
-  p = p * r + 1.0;
-  std::int64_t bits_t, bits_s;
-  std::memcpy(&bits_t, &t, sizeof t);
-  std::memcpy(&bits_s, &shifter, sizeof shifter);
-  const std::int64_t e = (bits_t - bits_s + 1023) << 52;  // k + 1023 in the exponent field
-  double scale;
-  std::memcpy(&scale, &e, sizeof e);
-  return x < -708.0 ? 0.0 : p * scale;
 }
 
 // One row of the packed graph: out[j] = float(w_ij) for the pairs after i, from their squared

@@ -60,21 +60,6 @@ double clamped_cot(const Vec3& a, const Vec3& b) {
   return std::clamp(cot, -bound, bound);
 }
 
-void explicit_smoothing(const Mesh& mesh, std::vector<double>& s, int iterations) {
-  const Neighbours nb = neighbours(mesh, nullptr);
-  const int nv = static_cast<int>(mesh.n_vertices());
-  std::vector<double> next(s.size());
-  for (int it = 0; it < iterations; ++it) {
-#pragma omp parallel for schedule(static)
-    for (int i = 0; i < nv; ++i) {
-      double sum = s[i];
-      for (int k = nb.start[i]; k < nb.start[i + 1]; ++k) sum += s[nb.vertex[k]];
-      next[i] = sum / (1 + nb.start[i + 1] - nb.start[i]);
-    }
-    s.swap(next);
-  }
-}
-
 void implicit_smoothing(const Mesh& mesh, std::vector<double>& s, double t, SmoothSolver solver) {
   const int nv = static_cast<int>(mesh.n_vertices());
   // Half cotangent of the angle opposite each halfedge, and a third of each face's area.
@@ -149,6 +134,21 @@ void implicit_smoothing(const Mesh& mesh, std::vector<double>& s, double t, Smoo
 
 }  // namespace
 
+void explicit_smoothing(const Mesh& mesh, std::vector<double>& s, int iterations) {
+  const Neighbours nb = neighbours(mesh, nullptr);
+  const int nv = static_cast<int>(mesh.n_vertices());
+  std::vector<double> next(s.size());
+  for (int it = 0; it < iterations; ++it) {
+#pragma omp parallel for schedule(static)
+    for (int i = 0; i < nv; ++i) {
+      double sum = s[i];
+      for (int k = nb.start[i]; k < nb.start[i + 1]; ++k) sum += s[nb.vertex[k]];
+      next[i] = sum / (1 + nb.start[i + 1] - nb.start[i]);
+    }
+    s.swap(next);
+  }
+}
+
 int smoothing_iterations(double m, double spread) {
   const double k = std::ceil(spread * spread * m * 7.0 * std::sqrt(3.0) / (12.0 * M_PI));
   return static_cast<int>(std::clamp(k, 1.0, 1e6));
@@ -214,6 +214,8 @@ SmoothResult smooth(Mesh& mesh, const SmoothOptions& o) {
       .result("max_value", r.max_value);
   store_run_record(mesh, rec);
   remove_run_record(mesh, "prior");  // a new map: no prior in it (prior.h)
+  remove_run_record(mesh, "fusion");  // nor a fusion (fusion.h)
+  props::remove(mesh, props::saliency_chain);
   std::ostringstream msg;
   msg << "smooth: " << nv << " vertices, ";
   if (o.method == SmoothMethod::Explicit) msg << r.iterations << " averaging steps, ";

@@ -67,8 +67,11 @@ double zernike_radial(int p, int q, double rho);
 /// thread count. Throws OptionError on invalid options, InputError on a mesh without faces.
 double describe(Mesh& mesh, const DescribeOptions& options = {});
 
-/// The same computation without touching the mesh's properties: row-major n_vertices × n.
+/// The same computation without touching the mesh's properties: row-major n_vertices × n. With
+/// `only` (one flag per vertex), just the flagged vertices' rows are computed (the same values as
+/// without it); the others are 0.
 std::vector<float> zernike_descriptors(const Mesh& mesh, const DescribeOptions& options,
-                                       double* radius_used = nullptr);
+                                       double* radius_used = nullptr,
+                                       const std::vector<unsigned char>* only = nullptr);
 
 }  // namespace meshsal

@@ -49,6 +49,7 @@
 
 #include <meshsal/baselines.h>
 #include <meshsal/describe.h>
+#include <meshsal/fusion.h>
 #include <meshsal/mesh.h>
 #include <meshsal/metrics.h>
 #include <meshsal/prior.h>
@@ -82,6 +83,8 @@ struct MethodSettings {
   SmoothOptions smooth;
   Lee2005Options lee;
   HeightPriorOptions prior{0.0, UpAxis::PosY};
+  bool fusion = true;      ///< meshsal: fuse the chain's map with the other cues (fusion.h); false = the paper's map
+  FusionOptions fusion_options;
   std::string cache_salt;  ///< more text for the cache key (see above); "" for none
 };
 
@@ -128,6 +131,20 @@ struct Diagnosis {
   /// among the GT's top `positive_fraction`, their share of the scored vertices
   std::array<double, 6> seeds{};
 };
+
+/// The fusion's training data of one gaze mesh: its cues (fusion_cues, rows in the input file's
+/// vertex order) and its ground truth, computed with `settings` (the chain's stages; the fusion
+/// step itself is not run).
+struct FusionSample {
+  std::string name;
+  std::vector<double> cues;          ///< n × kFusionCues
+  std::vector<double> ground_truth;  ///< n
+  std::vector<double> areas;         ///< n, vertex areas (the area-weighted LCC)
+};
+FusionSample fusion_sample(const GazeItem& item, const MethodSettings& settings, const EvaluationOptions& options = {});
+
+/// The fused map of a sample under `weights` (min-max normalised), and its scores.
+std::vector<double> fused_map(const FusionSample& sample, const std::array<double, kFusionCues>& weights);
 
 struct MeshEvaluation {
   std::string name;

@@ -59,7 +59,11 @@ inline constexpr Property<int, Entity::Vertex> seed{
     "bit flags of the vertex's patch: 1 = background seed, 2 = foreground seed"};
 inline constexpr Property<float, Entity::Vertex> saliency{
     "meshsal.saliency", "float", "smooth", "",
-    "the final per-vertex saliency map, [0,1]"};
+    "the final per-vertex saliency map, [0,1] (the fused map unless --preset paper, fusion.h)"};
+inline constexpr Property<float, Entity::Vertex> saliency_chain{
+    "meshsal.saliency_chain", "float", "smooth", "",
+    "the chain's smoothed map (the paper's final map), kept by the fusion that replaced "
+    "meshsal.saliency with the fused map, [0,1]"};
 
 // ---- mesh properties ---------------------------------------------------------------------------
 inline constexpr Property<int, Entity::Mesh> format_version{
@@ -76,6 +80,10 @@ inline constexpr Property<std::string, Entity::Mesh> run_saliency{
     "meshsal.run.saliency", "string", "saliency", "", "JSON record of the saliency run"};
 inline constexpr Property<std::string, Entity::Mesh> run_smooth{
     "meshsal.run.smooth", "string", "smooth", "", "JSON record of the smooth run"};
+inline constexpr Property<std::string, Entity::Mesh> run_fusion{
+    "meshsal.run.fusion", "string", "smooth", "",
+    "JSON record of the fusion that wrote meshsal.saliency (weights, coarse radius); absent for "
+    "the paper's map (--preset paper) and the baselines"};
 inline constexpr Property<std::string, Entity::Mesh> run_prior{
     "meshsal.run.prior", "string", "prior", "",
     "JSON record of the height prior mixed into meshsal.saliency (--height-prior); absent when the "

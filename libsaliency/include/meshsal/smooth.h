@@ -63,4 +63,8 @@ SmoothResult smooth(Mesh& mesh, const SmoothOptions& options = {});
 /// The explicit rule's iteration count for a mean patch size of m vertices and a spread.
 int smoothing_iterations(double mean_patch_vertices, double spread);
 
+/// The explicit rule's step, `iterations` times: each vertex's value becomes the mean of its own
+/// and its 1-ring neighbours' (s ← D⁻¹(Adj + I)·s); `s` has one value per mesh vertex.
+void explicit_smoothing(const Mesh& mesh, std::vector<double>& s, int iterations);
+
 }  // namespace meshsal

@@ -1,0 +1,93 @@
+// meshsal/fusion.h: the default map, a linear fusion of the chain's map with cues it misses.
+//
+// The paper's chain alone does not agree with people (docs/evaluation.md): on the gaze set its
+// map is at chance and below |mean curvature|, and once curvature is known it points away from
+// where people look. The fusion keeps the chain as two cues among twelve and learns, on the dev
+// gaze meshes, how much each says about fixations:
+//
+//   S(v) = minmax( Σ_k w_k · zscore(c_k)(v) )
+//
+// over the twelve per-vertex cues c_k below, each z-scored over the mesh's vertices that belong
+// to a face (a constant cue gives 0). The cues (all invariant to rotation, translation and uniform
+// scale; none uses an axis of the file):
+//    0 |H|, the mean curvature (baselines.h);          1 log(|H| + 10⁻³ median |H|);
+//    2 the chain's smoothed map (meshsal.saliency as the smooth stage wrote it);
+//    3 S_f, the chain's foreground pass of the vertex's patch (unsmoothed);
+//  and for the descriptors at two scales, z = meshsal.zernike (radius r, the describe stage's)
+//  and the coarse descriptors at `coarse_radius` (4 r by default, computed here):
+//    4 / 8   ‖z_v − z̄‖, the vertex's distance to the mean descriptor;
+//    5 / 9   rarity of its patch: −log Σ_j a_j exp(−‖Z_p − Z_j‖² / h) / Σ_j a_j over the patches
+//            j (Z = patch means, a = patch areas, h = the median squared patch distance);
+//    6 / 10  global contrast of its patch: Σ_j a_j ‖Z_p − Z_j‖ / Σ_j a_j;
+//    7 / 11  local contrast: ‖Z_p − mean of Z over the patches within two patch rings‖.
+// Weights come from `meshsal-eval --dataset DIR --train-fusion FILE` (ridge least squares of the
+// per-mesh z-scored fixation time on the z-scored cues, every dev mesh weighted alike); the
+// defaults are that command's output on ../shared/data/gaze (docs/evaluation.md says how they
+// score under cross-validation, with the weights retrained on each fold).
+//
+// Meshes with more than `coarse_max_vertices` vertices get the coarse descriptors at about
+// `coarse_samples` of them, every k-th vertex by index (so the same vertices for a rotated copy),
+// and every other vertex takes the descriptor of the nearest sampled vertex along the mesh's edges
+// (ties: the lower index): a coarse descriptor costs as many triangles as lie within its radius,
+// which grows with the resolution. The patch-level cues (3 and 5–7, 9–11) are smoothed before
+// they are weighted: each patch's value averaged 3 times with its neighbours' (the patch graph),
+// then per vertex over the vertex rings as the smooth stage's explicit rule does at spread 1 (the
+// patches differ slightly between a mesh and its rotated copy; smoothing keeps the map's
+// invariance at Pearson ≥ 0.99, and it scores better).
+// Deterministic for any thread count.
+#pragma once
+
+#include <meshsal/mesh.h>
+
+#include <array>
+#include <cstddef>
+#include <string>
+#include <vector>
+
+namespace meshsal {
+
+inline constexpr int kFusionCues = 12;
+
+/// The cues' names, in order (as in the weights files and the run record).
+const std::array<const char*, kFusionCues>& fusion_cue_names();
+
+/// The weights trained on the dev gaze set (see above).
+std::array<double, kFusionCues> default_fusion_weights();
+
+struct FusionOptions {
+  std::array<double, kFusionCues> weights = default_fusion_weights();  ///< one per cue
+  double coarse_radius = 0.06;              ///< coarse descriptor radius, fraction of mesh_scale
+  std::size_t coarse_max_vertices = 30000;  ///< up to this many vertices, coarse descriptors at all
+  std::size_t coarse_samples = 3000;        ///< above it, at this many (every k-th vertex)
+};
+
+struct FusionResult {
+  std::size_t coarse_samples = 0;  ///< vertices whose coarse descriptor was computed
+  double min_value = 0.0, max_value = 0.0;  ///< the fused sum's range before normalisation
+};
+
+/// The twelve cues per mesh vertex (row-major n_vertices × kFusionCues), each z-scored over the
+/// vertices in a face (the others get 0). Needs meshsal.zernike, meshsal.patch,
+/// meshsal.saliency_foreground and meshsal.saliency (MissingPropertyError naming the stage).
+std::vector<double> fusion_cues(const Mesh& mesh, const FusionOptions& options = {},
+                                FusionResult* result = nullptr);
+
+/// Replaces `meshsal.saliency` (the chain's smoothed map, which it keeps as
+/// `meshsal.saliency_chain`) by the fused map in [0,1]; stores `meshsal.run.fusion`. Throws
+/// OptionError for non-finite weights or options, MissingPropertyError as fusion_cues.
+FusionResult fuse(Mesh& mesh, const FusionOptions& options = {});
+
+/// Ridge least squares for the weights: `cues[m]` is mesh m's cue matrix (rows = vertices,
+/// z-scored as fusion_cues gives them, in any vertex order) and `target[m]` its ground truth in
+/// the same order (NaN = no value, left out). Each mesh's target is z-scored and each mesh counts
+/// alike; the intercept is fitted and dropped (the map is min-max normalised). `ridge` is added
+/// to the diagonal of the averaged normal equations.
+std::array<double, kFusionCues> train_fusion(const std::vector<std::vector<double>>& cues,
+                                             const std::vector<std::vector<double>>& target,
+                                             double ridge = 1.0);
+
+/// Weights file: one line per cue, "name weight" (the order of fusion_cue_names; '#' comments).
+void write_fusion_weights(const std::array<double, kFusionCues>& weights, const std::string& path);
+std::array<double, kFusionCues> read_fusion_weights(const std::string& path);
+
+}  // namespace meshsal

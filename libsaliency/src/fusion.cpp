@@ -1,0 +1,530 @@
+#include <meshsal/baselines.h>
+#include <meshsal/describe.h>
+#include <meshsal/error.h>
+#include <meshsal/fusion.h>
+#include <meshsal/geometry.h>
+#include <meshsal/io.h>
+#include <meshsal/log.h>
+#include <meshsal/properties.h>
+#include <meshsal/smooth.h>
+
+#include "fastmath.h"
+#include "simd.h"
+
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <deque>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+namespace meshsal {
+
+namespace {
+
+void check_options(const FusionOptions& o) {
+  for (double w : o.weights)
+    if (!std::isfinite(w)) throw OptionError("fusion: every weight must be finite");
+  if (!(o.coarse_radius > 0) || !std::isfinite(o.coarse_radius))
+    throw OptionError("fusion: the coarse radius must be a positive number");
+  if (o.coarse_max_vertices < 1 || o.coarse_samples < 1)
+    throw OptionError("fusion: the coarse descriptors need at least 1 vertex");
+}
+
+// z-scores `x` over the active vertices; inactive ones and a constant cue get 0
+void zscore(std::vector<double>& x, const std::vector<char>& active) {
+  double sum = 0, n = 0;
+  for (std::size_t i = 0; i < x.size(); ++i)
+    if (active[i]) sum += x[i], n += 1;
+  const double mean = n > 0 ? sum / n : 0.0;
+  double var = 0;
+  for (std::size_t i = 0; i < x.size(); ++i)
+    if (active[i]) var += (x[i] - mean) * (x[i] - mean);
+  const double sd = n > 0 ? std::sqrt(var / n) : 0.0;
+  for (std::size_t i = 0; i < x.size(); ++i) x[i] = active[i] && sd > 0 ? (x[i] - mean) / sd : 0.0;
+}
+
+// Per-vertex area: a third of each incident face's area.
+std::vector<double> corner_areas(const Mesh& mesh) {
+  std::vector<double> a(mesh.n_vertices(), 0.0);
+  for (auto f : mesh.faces()) {
+    const double fa = 0.5 * face_area_normal(mesh, f).norm() / 3.0;
+    for (auto v : mesh.fv_range(f)) a[static_cast<std::size_t>(v.idx())] += fa;
+  }
+  return a;
+}
+
+// One row of the contrast sums: Σ_j a_j exp(−d2_j·inv_h) and Σ_j a_j sqrt(d2_j), in 8 fixed lanes
+// (j mod 8) added in lane order, so that both clones give the same bits.
+MESHSAL_AVX2_CLONES
+void contrast_row(std::ptrdiff_t n, const double* __restrict d2, const double* __restrict a, double inv_h,
+                  double* density, double* contrast) {
+  double dens[8] = {0, 0, 0, 0, 0, 0, 0, 0}, con[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+  std::ptrdiff_t j = 0;
+  for (; j + 8 <= n; j += 8)
+    for (int l = 0; l < 8; ++l) {
+      dens[l] += a[j + l] * detail::exp_nonpositive(-d2[j + l] * inv_h);
+      con[l] += a[j + l] * std::sqrt(d2[j + l]);
+    }
+  for (int l = 0; j < n; ++j, ++l) {
+    dens[l] += a[j] * detail::exp_nonpositive(-d2[j] * inv_h);
+    con[l] += a[j] * std::sqrt(d2[j]);
+  }
+  double ds = 0, cs = 0;
+  for (int l = 0; l < 8; ++l) ds += dens[l], cs += con[l];
+  *density = ds, *contrast = cs;
+}
+
+// The patch-level cues of one descriptor field (row-major n × d, per mesh vertex): per vertex the
+// distance to the mean descriptor, and per patch the rarity, global and local contrast.
+struct ScaleCues {
+  std::vector<double> distance, rarity, global, local;  // distance per vertex, the rest per patch
+};
+
+ScaleCues scale_cues(const std::vector<float>& z, std::size_t d, const std::vector<int>& patch, int n_patches,
+                     const std::vector<double>& area, const std::vector<char>& active,
+                     const std::vector<std::vector<int>>& ring2) {
+  const std::size_t nv = patch.size(), np = static_cast<std::size_t>(n_patches);
+  ScaleCues c;
+  std::vector<double> mean(d, 0.0);
+  double cnt = 0;
+  for (std::size_t i = 0; i < nv; ++i)
+    if (active[i]) {
+      for (std::size_t k = 0; k < d; ++k) mean[k] += z[i * d + k];
+      cnt += 1;
+    }
+  for (double& m : mean) m /= std::max(cnt, 1.0);
+  c.distance.assign(nv, 0.0);
+  for (std::size_t i = 0; i < nv; ++i) {
+    double s = 0;
+    for (std::size_t k = 0; k < d; ++k) s += (z[i * d + k] - mean[k]) * (z[i * d + k] - mean[k]);
+    c.distance[i] = std::sqrt(s);
+  }
+  // patch means (over the patch's vertices in a face) and areas
+  Eigen::MatrixXd Z = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(np), static_cast<Eigen::Index>(d));
+  std::vector<double> count(np, 0.0), pa(np, 0.0);
+  for (std::size_t i = 0; i < nv; ++i) {
+    if (!active[i] || patch[i] < 0) continue;
+    const auto p = static_cast<Eigen::Index>(patch[i]);
+    for (std::size_t k = 0; k < d; ++k) Z(p, static_cast<Eigen::Index>(k)) += z[i * d + k];
+    count[static_cast<std::size_t>(p)] += 1;
+    pa[static_cast<std::size_t>(p)] += area[i];
+  }
+  for (std::size_t p = 0; p < np; ++p)
+    if (count[p] > 0) Z.row(static_cast<Eigen::Index>(p)) /= count[p];
+  double total = 0;
+  for (double a : pa) total += a;
+  if (!(total > 0)) total = 1;
+  // squared distances between patch means, a row at a time (one thread a row: the same sums for
+  // any thread count); h is the median over the pairs (i, j > i) of every k-th row i (all rows
+  // up to 1 000 patches)
+  const Eigen::VectorXd sq = Z.rowwise().squaredNorm();
+  const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(np);
+  auto row_d2 = [&](std::ptrdiff_t i, Eigen::VectorXd& out) {
+    out.noalias() = Z * Z.row(i).transpose();
+    for (std::ptrdiff_t j = 0; j < n; ++j) out[j] = std::max(0.0, sq[i] + sq[j] - 2.0 * out[j]);
+  };
+  const std::ptrdiff_t stride = std::max<std::ptrdiff_t>(1, (n + 999) / 1000);
+  std::vector<std::ptrdiff_t> rows;
+  for (std::ptrdiff_t i = 0; i < n; i += stride) rows.push_back(i);
+  std::vector<std::size_t> first(rows.size() + 1, 0);
+  for (std::size_t r = 0; r < rows.size(); ++r) first[r + 1] = first[r] + static_cast<std::size_t>(n - rows[r] - 1);
+  std::vector<double> upper(first.back());
+#pragma omp parallel
+  {
+    Eigen::VectorXd d2(n);
+#pragma omp for schedule(static)
+    for (std::ptrdiff_t r = 0; r < static_cast<std::ptrdiff_t>(rows.size()); ++r) {
+      const std::ptrdiff_t i = rows[static_cast<std::size_t>(r)];
+      row_d2(i, d2);
+      std::copy(d2.data() + i + 1, d2.data() + n, upper.begin() + static_cast<std::ptrdiff_t>(first[static_cast<std::size_t>(r)]));
+    }
+  }
+  double h = 1.0;
+  if (!upper.empty()) {
+    auto mid = upper.begin() + static_cast<std::ptrdiff_t>(upper.size() / 2);
+    std::nth_element(upper.begin(), mid, upper.end());
+    h = *mid > 0 ? *mid : 1.0;
+  }
+  c.rarity.assign(np, 0.0), c.global.assign(np, 0.0), c.local.assign(np, 0.0);
+#pragma omp parallel
+  {
+    Eigen::VectorXd d2(n);
+#pragma omp for schedule(static)
+    for (std::ptrdiff_t i = 0; i < n; ++i) {
+      row_d2(i, d2);
+      double dens = 0, con = 0;
+      contrast_row(n, d2.data(), pa.data(), 1.0 / h, &dens, &con);
+      c.rarity[static_cast<std::size_t>(i)] = -std::log(dens / total + 1e-300);
+      c.global[static_cast<std::size_t>(i)] = con / total;
+      const auto& nb = ring2[static_cast<std::size_t>(i)];
+      if (!nb.empty()) {
+        Eigen::VectorXd m = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(d));
+        for (int j : nb) m += Z.row(j).transpose();
+        m /= static_cast<double>(nb.size());
+        c.local[static_cast<std::size_t>(i)] = (Z.row(i).transpose() - m).norm();
+      }
+    }
+  }
+  return c;
+}
+
+// Patches within two rings of each patch (patches sharing a mesh edge are one ring apart), itself
+// excluded, sorted.
+std::vector<std::vector<int>> patch_rings(const Mesh& mesh, const std::vector<int>& patch, int n_patches,
+                                          std::vector<std::vector<int>>& ring1) {
+  std::vector<std::vector<int>> adj(static_cast<std::size_t>(n_patches));
+  for (auto e : mesh.edges()) {
+    const auto h = mesh.halfedge_handle(e, 0);
+    const int a = patch[static_cast<std::size_t>(mesh.from_vertex_handle(h).idx())];
+    const int b = patch[static_cast<std::size_t>(mesh.to_vertex_handle(h).idx())];
+    if (a >= 0 && b >= 0 && a != b) adj[static_cast<std::size_t>(a)].push_back(b), adj[static_cast<std::size_t>(b)].push_back(a);
+  }
+  for (auto& a : adj) {
+    std::sort(a.begin(), a.end());
+    a.erase(std::unique(a.begin(), a.end()), a.end());
+  }
+  std::vector<std::vector<int>> ring2(adj.size());
+  for (std::size_t p = 0; p < adj.size(); ++p) {
+    auto& r = ring2[p];
+    for (int q : adj[p]) {
+      r.push_back(q);
+      for (int s : adj[static_cast<std::size_t>(q)]) r.push_back(s);
+    }
+    std::sort(r.begin(), r.end());
+    r.erase(std::unique(r.begin(), r.end()), r.end());
+    r.erase(std::remove(r.begin(), r.end(), static_cast<int>(p)), r.end());
+  }
+  ring1 = std::move(adj);
+  return ring2;
+}
+
+// Coarse descriptors at every vertex, or at every k-th vertex and copied along the edges (BFS
+// from all samples at once, in index order: the nearest sample by hops, ties to the lower index).
+std::vector<float> coarse_descriptors(const Mesh& mesh, const FusionOptions& o, std::size_t* samples) {
+  DescribeOptions d;
+  d.radius = o.coarse_radius;
+  const std::size_t nv = mesh.n_vertices();
+  if (nv <= o.coarse_max_vertices) {
+    *samples = nv;
+    return zernike_descriptors(mesh, d);
+  }
+  const std::size_t stride = (nv + o.coarse_samples - 1) / o.coarse_samples;
+  std::vector<unsigned char> only(nv, 0);
+  for (std::size_t i = 0; i < nv; i += stride) only[i] = 1;
+  std::vector<float> z = zernike_descriptors(mesh, d, nullptr, &only);
+  const std::size_t dim = z.size() / std::max<std::size_t>(nv, 1);
+  std::vector<int> from(nv, -1);
+  std::deque<int> queue;
+  std::size_t count = 0;
+  for (std::size_t i = 0; i < nv; ++i)
+    if (only[i]) from[i] = static_cast<int>(i), queue.push_back(static_cast<int>(i)), ++count;
+  *samples = count;
+  while (!queue.empty()) {
+    const int v = queue.front();
+    queue.pop_front();
+    for (auto u : mesh.vv_range(Mesh::VertexHandle(v)))
+      if (from[static_cast<std::size_t>(u.idx())] < 0) {
+        from[static_cast<std::size_t>(u.idx())] = from[static_cast<std::size_t>(v)];
+        queue.push_back(u.idx());
+      }
+  }
+  for (std::size_t i = 0; i < nv; ++i)
+    if (!only[i] && from[i] >= 0)
+      std::copy_n(z.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(from[i]) * dim), dim,
+                  z.begin() + static_cast<std::ptrdiff_t>(i * dim));
+  return z;
+}
+
+}  // namespace
+
+const std::array<const char*, kFusionCues>& fusion_cue_names() {
+  static const std::array<const char*, kFusionCues> names{
+      "curvature",         "log_curvature",     "chain",             "foreground",
+      "distance",          "rarity",            "global_contrast",   "local_contrast",
+      "coarse_distance",   "coarse_rarity",     "coarse_global_contrast", "coarse_local_contrast"};
+  return names;
+}
+
+std::array<double, kFusionCues> default_fusion_weights() {
+  // `meshsal-eval --dataset ../shared/data/gaze --train-fusion weights.txt` (ridge 1, the default;
+  // docs/evaluation.md), 2026-12-15
+  return {0.0602915, 0.063533, -0.0565835, -0.0239833,
+          0.0344891, -0.0533885, -0.0312236, -0.0673769,
+          0.0374223, 0.00915779, 0.0375432, 0.127585};
+}
+
+namespace {
+
+// The patch-level cues (foreground and the six contrasts) are smoothed; the others are not.
+constexpr std::array<bool, kFusionCues> kPatchCue{false, false, false, true,  false, true,
+                                                  true,  true,  false, true,  true,  true};
+constexpr int kPatchSteps = 3;  // averaging steps over the patch graph
+
+// Every cue z-scored over the vertices in a face (columns), the patch cues not yet smoothed,
+// and what their smoothing needs.
+struct RawCues {
+  std::vector<std::vector<double>> cue;  // kFusionCues columns, one value per mesh vertex
+  std::vector<int> patch;
+  std::vector<std::vector<int>> ring1;   // patch graph
+  std::vector<char> active;
+  int vertex_steps = 1;                  // the smooth stage's explicit rule at spread 1
+  std::size_t coarse_samples = 0;
+};
+
+RawCues raw_cues(const Mesh& mesh, const FusionOptions& o) {
+  check_options(o);
+  const auto hz = props::require(mesh, props::zernike, "fusion");
+  const auto hp = props::require(mesh, props::patch, "fusion");
+  const auto hf = props::require(mesh, props::saliency_foreground, "fusion");
+  // the chain's map: kept aside by an earlier fusion, else the smooth stage's
+  const bool again = !run_record(mesh, "fusion").empty() && props::find(mesh, props::saliency_chain);
+  const auto hs = again ? *props::find(mesh, props::saliency_chain) : props::require(mesh, props::saliency, "fusion");
+  if (!again && !run_record(mesh, "prior").empty())
+    throw InputError("fusion: meshsal.saliency already has the height prior mixed in (fuse before --height-prior)");
+  const std::size_t nv = mesh.n_vertices();
+  RawCues rc;
+  rc.active = in_face(mesh);
+  const std::vector<char>& active = rc.active;
+  rc.patch.resize(nv);
+  std::vector<int>& patch = rc.patch;
+  int n_patches = 0;
+  std::size_t dim = 0, in_patch = 0;
+  for (std::size_t i = 0; i < nv; ++i) {
+    const Mesh::VertexHandle v(static_cast<int>(i));
+    patch[i] = mesh.property(hp, v);
+    n_patches = std::max(n_patches, patch[i] + 1);
+    in_patch += active[i] && patch[i] >= 0;
+    const std::size_t len = mesh.property(hz, v).size();
+    if (active[i] && dim == 0) dim = len;
+    if (active[i] && len != dim)
+      throw InputError("fusion: meshsal.zernike has descriptors of different lengths (" + std::to_string(dim) +
+                       " and " + std::to_string(len) + ")");
+  }
+  if (n_patches == 0) throw InputError("fusion: meshsal.patch holds no patch");
+  rc.vertex_steps = smoothing_iterations(double(in_patch) / double(n_patches), 1.0);
+  std::vector<float> z(nv * dim, 0.0f);
+  for (std::size_t i = 0; i < nv; ++i) {
+    const auto& zi = mesh.property(hz, Mesh::VertexHandle(static_cast<int>(i)));
+    if (zi.size() != dim) continue;
+    for (std::size_t k = 0; k < dim; ++k) {
+      if (!std::isfinite(zi[k])) throw InputError("fusion: meshsal.zernike holds a non-finite value");
+      z[i * dim + k] = zi[k];
+    }
+  }
+  const std::vector<double> area = corner_areas(mesh);
+  const auto ring2 = patch_rings(mesh, patch, n_patches, rc.ring1);
+  const std::vector<float> zc = coarse_descriptors(mesh, o, &rc.coarse_samples);
+  const std::size_t dim_c = zc.size() / std::max<std::size_t>(nv, 1);
+  const ScaleCues fine = scale_cues(z, dim, patch, n_patches, area, active, ring2);
+  const ScaleCues coarse = scale_cues(zc, dim_c, patch, n_patches, area, active, ring2);
+
+  const std::vector<double> H = mean_curvature(mesh);
+  std::vector<double> absH(nv);
+  for (std::size_t i = 0; i < nv; ++i) absH[i] = std::abs(H[i]);
+  std::vector<double> sorted;
+  for (std::size_t i = 0; i < nv; ++i)
+    if (active[i]) sorted.push_back(absH[i]);
+  double median = 0;
+  if (!sorted.empty()) {
+    auto mid = sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2);
+    std::nth_element(sorted.begin(), mid, sorted.end());
+    median = *mid;
+  }
+  const double eps = median > 0 ? 1e-3 * median : 1e-300;
+
+  rc.cue.assign(kFusionCues, std::vector<double>(nv, 0.0));
+  auto& cue = rc.cue;
+  auto per_patch = [&](const std::vector<double>& pv, std::size_t i) { return patch[i] >= 0 ? pv[static_cast<std::size_t>(patch[i])] : 0.0; };
+  for (std::size_t i = 0; i < nv; ++i) {
+    const Mesh::VertexHandle v(static_cast<int>(i));
+    const double s = mesh.property(hs, v), f = mesh.property(hf, v);
+    if (active[i] && (!std::isfinite(s) || !std::isfinite(f)))
+      throw InputError("fusion: meshsal.saliency or meshsal.saliency_foreground holds a non-finite value");
+    cue[0][i] = absH[i];
+    cue[1][i] = std::log(absH[i] + eps);
+    cue[2][i] = s;
+    cue[3][i] = f;
+    cue[4][i] = fine.distance[i];
+    cue[5][i] = per_patch(fine.rarity, i);
+    cue[6][i] = per_patch(fine.global, i);
+    cue[7][i] = per_patch(fine.local, i);
+    cue[8][i] = coarse.distance[i];
+    cue[9][i] = per_patch(coarse.rarity, i);
+    cue[10][i] = per_patch(coarse.global, i);
+    cue[11][i] = per_patch(coarse.local, i);
+  }
+  for (auto& c : cue) zscore(c, active);
+  return rc;
+}
+
+// A patch cue (z-scored, per vertex): its patch means averaged kPatchSteps times over the patch
+// graph (each patch with its neighbours, unweighted), given back to the vertices and averaged over
+// the vertex rings as the smooth stage's explicit rule at spread 1 does. Linear in the cue.
+void smooth_patch_cue(const Mesh& mesh, const RawCues& rc, std::vector<double>& x) {
+  const std::size_t np = rc.ring1.size(), nv = x.size();
+  std::vector<double> p(np, 0.0), cnt(np, 0.0), next(np);
+  for (std::size_t i = 0; i < nv; ++i)
+    if (rc.active[i] && rc.patch[i] >= 0) p[static_cast<std::size_t>(rc.patch[i])] += x[i], cnt[static_cast<std::size_t>(rc.patch[i])] += 1;
+  for (std::size_t q = 0; q < np; ++q) p[q] = cnt[q] > 0 ? p[q] / cnt[q] : 0.0;
+  for (int step = 0; step < kPatchSteps; ++step) {
+    for (std::size_t q = 0; q < np; ++q) {
+      double sum = p[q];
+      for (int r : rc.ring1[q]) sum += p[static_cast<std::size_t>(r)];
+      next[q] = sum / double(1 + rc.ring1[q].size());
+    }
+    p.swap(next);
+  }
+  for (std::size_t i = 0; i < nv; ++i) x[i] = rc.active[i] && rc.patch[i] >= 0 ? p[static_cast<std::size_t>(rc.patch[i])] : 0.0;
+  explicit_smoothing(mesh, x, rc.vertex_steps);
+  for (std::size_t i = 0; i < nv; ++i)
+    if (!rc.active[i]) x[i] = 0.0;
+}
+
+}  // namespace
+
+std::vector<double> fusion_cues(const Mesh& mesh, const FusionOptions& o, FusionResult* result) {
+  RawCues rc = raw_cues(mesh, o);
+  const std::size_t nv = mesh.n_vertices();
+  std::vector<double> out(nv * kFusionCues);
+  for (int k = 0; k < kFusionCues; ++k) {
+    auto& c = rc.cue[static_cast<std::size_t>(k)];
+    if (kPatchCue[static_cast<std::size_t>(k)]) smooth_patch_cue(mesh, rc, c);
+    for (std::size_t i = 0; i < nv; ++i) out[i * kFusionCues + static_cast<std::size_t>(k)] = c[i];
+  }
+  if (result) result->coarse_samples = rc.coarse_samples;
+  return out;
+}
+
+FusionResult fuse(Mesh& mesh, const FusionOptions& o) {
+  Timer timer;
+  FusionResult res;
+  RawCues rc = raw_cues(mesh, o);
+  res.coarse_samples = rc.coarse_samples;
+  const std::size_t nv = mesh.n_vertices();
+  // Σ w_k cue_k with the patch cues summed first and smoothed once (the smoothing is linear: the
+  // same map as smoothing each, fusion_cues, to rounding)
+  std::vector<double> s(nv, 0.0), patch_part(nv, 0.0);
+  for (int k = 0; k < kFusionCues; ++k) {
+    auto& dst = kPatchCue[static_cast<std::size_t>(k)] ? patch_part : s;
+    const double w = o.weights[static_cast<std::size_t>(k)];
+    const auto& c = rc.cue[static_cast<std::size_t>(k)];
+    for (std::size_t i = 0; i < nv; ++i) dst[i] += w * c[i];
+  }
+  smooth_patch_cue(mesh, rc, patch_part);
+  for (std::size_t i = 0; i < nv; ++i) s[i] += patch_part[i];
+  const std::vector<char>& active = rc.active;
+  minmax_normalise(s, active, &res.min_value, &res.max_value);
+  // keep the chain's map (unless an earlier fusion already did) and write the fused one
+  const bool again = !run_record(mesh, "fusion").empty() && props::find(mesh, props::saliency_chain);
+  const auto hs = props::get_or_add(mesh, props::saliency);
+  if (!again) {
+    const auto hc = props::get_or_add(mesh, props::saliency_chain);
+    for (auto v : mesh.vertices()) mesh.property(hc, v) = mesh.property(hs, v);
+  }
+  for (std::size_t i = 0; i < nv; ++i)
+    mesh.property(hs, Mesh::VertexHandle(static_cast<int>(i))) = active[i] ? static_cast<float>(s[i]) : 0.0f;
+  RunRecord rec("fusion");
+  const auto& names = fusion_cue_names();
+  for (int k = 0; k < kFusionCues; ++k) rec.option(std::string("w_") + names[static_cast<std::size_t>(k)], o.weights[static_cast<std::size_t>(k)]);
+  rec.option("coarse_radius", o.coarse_radius)
+      .option("coarse_max_vertices", static_cast<long long>(o.coarse_max_vertices))
+      .option("coarse_samples", static_cast<long long>(o.coarse_samples))
+      .result("coarse_samples", static_cast<long long>(res.coarse_samples))
+      .result("min_value", res.min_value)
+      .result("max_value", res.max_value);
+  store_run_record(mesh, rec);
+  std::ostringstream msg;
+  msg << "fusion: " << kFusionCues << " cues, coarse descriptors at " << res.coarse_samples << " vertices, "
+      << timer.seconds() << " s";
+  log_info(msg.str());
+  return res;
+}
+
+std::array<double, kFusionCues> train_fusion(const std::vector<std::vector<double>>& cues,
+                                             const std::vector<std::vector<double>>& target, double ridge) {
+  if (cues.size() != target.size() || cues.empty()) throw InputError("train_fusion: one cue matrix per ground truth needed");
+  if (!(ridge >= 0) || !std::isfinite(ridge)) throw OptionError("train_fusion: the ridge must be >= 0");
+  constexpr int n = kFusionCues + 1;  // + intercept
+  Eigen::MatrixXd XtX = Eigen::MatrixXd::Zero(n, n);
+  Eigen::VectorXd Xty = Eigen::VectorXd::Zero(n);
+  for (std::size_t m = 0; m < cues.size(); ++m) {
+    const auto& X = cues[m];
+    const auto& g = target[m];
+    if (X.size() != g.size() * kFusionCues) throw InputError("train_fusion: cues and ground truth differ in length");
+    double sum = 0, cnt = 0;
+    for (double v : g)
+      if (std::isfinite(v)) sum += v, cnt += 1;
+    if (cnt < 2) continue;
+    const double mean = sum / cnt;
+    double var = 0;
+    for (double v : g)
+      if (std::isfinite(v)) var += (v - mean) * (v - mean);
+    const double sd = std::sqrt(var / cnt);
+    if (!(sd > 0)) continue;
+    Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n, n);
+    Eigen::VectorXd b = Eigen::VectorXd::Zero(n);
+    Eigen::VectorXd row(n);
+    for (std::size_t i = 0; i < g.size(); ++i) {
+      if (!std::isfinite(g[i])) continue;
+      for (int k = 0; k < kFusionCues; ++k) row[k] = X[i * kFusionCues + static_cast<std::size_t>(k)];
+      row[kFusionCues] = 1.0;
+      A.noalias() += row * row.transpose();
+      b += row * ((g[i] - mean) / sd);
+    }
+    XtX += A / cnt;
+    Xty += b / cnt;
+  }
+  XtX.diagonal().array() += ridge;
+  const Eigen::VectorXd w = XtX.ldlt().solve(Xty);
+  std::array<double, kFusionCues> out{};
+  for (int k = 0; k < kFusionCues; ++k) out[static_cast<std::size_t>(k)] = w[k];
+  return out;
+}
+
+void write_fusion_weights(const std::array<double, kFusionCues>& w, const std::string& path) {
+  write_atomically(path, [&](std::ostream& out) {
+    out << "# meshsal fusion weights (meshsal/fusion.h): cue weight\n";
+    const auto& names = fusion_cue_names();
+    for (int k = 0; k < kFusionCues; ++k) {
+      char buf[64];
+      std::snprintf(buf, sizeof buf, "%.6g", w[static_cast<std::size_t>(k)]);
+      out << names[static_cast<std::size_t>(k)] << " " << buf << "\n";
+    }
+  });
+}
+
+std::array<double, kFusionCues> read_fusion_weights(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw IOError("cannot open " + path);
+  std::array<double, kFusionCues> w{};
+  std::array<bool, kFusionCues> seen{};
+  const auto& names = fusion_cue_names();
+  std::string line;
+  int lineno = 0;
+  while (std::getline(in, line)) {
+    ++lineno;
+    const auto hash = line.find('#');
+    if (hash != std::string::npos) line.erase(hash);
+    std::istringstream ls(line);
+    std::string name;
+    if (!(ls >> name)) continue;
+    double value;
+    std::string rest;
+    if (!(ls >> value) || (ls >> rest) || !std::isfinite(value))
+      throw InputError(path + " line " + std::to_string(lineno) + ": expected 'cue weight'");
+    const auto it = std::find_if(names.begin(), names.end(), [&](const char* c) { return name == c; });
+    if (it == names.end()) throw InputError(path + " line " + std::to_string(lineno) + ": unknown cue '" + name + "'");
+    const auto k = static_cast<std::size_t>(it - names.begin());
+    if (seen[k]) throw InputError(path + " line " + std::to_string(lineno) + ": cue '" + name + "' given twice");
+    seen[k] = true, w[k] = value;
+  }
+  for (std::size_t k = 0; k < seen.size(); ++k)
+    if (!seen[k]) throw InputError(path + ": no weight for cue '" + names[k] + "'");
+  return w;
+}
+
+}  // namespace meshsal

@@ -1,0 +1,184 @@
+// The fusion that makes the default map (fusion.h): training closed form, the map as the weighted
+// cue sum, the chain kept aside, weights files, refusals.
+#include "helpers.h"
+
+#include <meshsal/describe.h>
+#include <meshsal/error.h>
+#include <meshsal/fusion.h>
+#include <meshsal/geometry.h>
+#include <meshsal/prior.h>
+#include <meshsal/properties.h>
+#include <meshsal/saliency.h>
+#include <meshsal/segment.h>
+#include <meshsal/smooth.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+using namespace meshsal;
+using namespace meshsal::test;
+
+namespace {
+
+// The chain's stages on a small two-part mesh (counts clamped to what it allows).
+Mesh chained_dumbbell() {
+  Mesh m = dumbbell(3);
+  describe(m);
+  SegmentOptions so;
+  so.segments = 8;
+  so.patches = 120;
+  segment(m, so);
+  saliency(m);
+  smooth(m);
+  return m;
+}
+
+std::vector<double> vertex_values(const Mesh& m, const props::Property<float, props::Entity::Vertex>& p) {
+  const auto h = props::require(m, p, "test");
+  std::vector<double> v;
+  for (auto vh : m.vertices()) v.push_back(m.property(h, vh));
+  return v;
+}
+
+std::array<double, kFusionCues> one_hot(int k) {
+  std::array<double, kFusionCues> w{};
+  w[static_cast<std::size_t>(k)] = 1.0;
+  return w;
+}
+
+}  // namespace
+
+TEST_CASE("training recovers the weights of a target that is a linear mix of the cues") {
+  // three "meshes" of independent normal cues; the target 2 c0 − c3 + 0.5 c8 (+ a constant) is
+  // z-scored per mesh by the training, so the weights come back divided by its deviation
+  std::mt19937 rng(7);
+  std::normal_distribution<double> g;
+  std::vector<std::vector<double>> X, y;
+  for (int m = 0; m < 3; ++m) {
+    const std::size_t n = 4000;
+    std::vector<double> x(n * kFusionCues), t(n);
+    for (double& v : x) v = g(rng);
+    for (std::size_t i = 0; i < n; ++i)
+      t[i] = 5.0 + 2.0 * x[i * kFusionCues] - x[i * kFusionCues + 3] + 0.5 * x[i * kFusionCues + 8];
+    t[17] = std::nan("");  // no value: left out
+    X.push_back(x), y.push_back(t);
+  }
+  const auto w = train_fusion(X, y, 0.0);
+  const double scale = w[0] / 2.0;
+  CHECK(scale > 0.3);  // ≈ 1/sqrt(5.25), the target's deviation over the unit-variance cues
+  CHECK(w[3] == Approx(-scale).margin(0.02));
+  CHECK(w[8] == Approx(0.5 * scale).margin(0.02));
+  for (int k : {1, 2, 4, 5, 6, 7, 9, 10, 11}) CHECK(std::abs(w[static_cast<std::size_t>(k)]) < 0.02);
+  // a ridge shrinks every weight towards 0, never flips it
+  const auto r = train_fusion(X, y, 100.0);
+  CHECK(std::abs(r[0]) < std::abs(w[0]));
+  CHECK(r[0] > 0);
+  CHECK(r[3] < 0);
+  CHECK_THROWS_AS(train_fusion(X, {y[0]}, 1.0), InputError);
+  CHECK_THROWS_AS(train_fusion(X, y, -1.0), OptionError);
+}
+
+TEST_CASE("the fused map is the min-max normalised weighted sum of the cues, and keeps the chain") {
+  Mesh m = chained_dumbbell();
+  const std::vector<double> chain = vertex_values(m, props::saliency);
+  const std::vector<double> cues = fusion_cues(m);
+  const std::size_t n = m.n_vertices();
+  const std::vector<char> active = in_face(m);
+  // every cue is z-scored (patch cues after their smoothing: mean 0 up to the smoothing's drift)
+  for (int k = 0; k < kFusionCues; ++k) {
+    double s = 0;
+    for (std::size_t i = 0; i < n; ++i) s += cues[i * kFusionCues + std::size_t(k)];
+    INFO("cue " << fusion_cue_names()[std::size_t(k)]);
+    CHECK(std::abs(s / double(n)) < 0.5);
+  }
+  const FusionOptions o;
+  std::vector<double> expect(n, 0.0);
+  for (std::size_t i = 0; i < n; ++i)
+    for (int k = 0; k < kFusionCues; ++k) expect[i] += o.weights[std::size_t(k)] * cues[i * kFusionCues + std::size_t(k)];
+  minmax_normalise(expect, active);
+  fuse(m, o);
+  const std::vector<double> fused = vertex_values(m, props::saliency);
+  // fuse smooths the patch cues' weighted sum once, fusion_cues each cue: the same by linearity
+  for (std::size_t i = 0; i < n; ++i) REQUIRE(fused[i] == Approx(expect[i]).margin(1e-6));
+  CHECK(*std::min_element(fused.begin(), fused.end()) == 0.0);
+  CHECK(*std::max_element(fused.begin(), fused.end()) == 1.0);
+  CHECK(vertex_values(m, props::saliency_chain) == std::vector<double>(chain.begin(), chain.end()));
+  CHECK_THAT(run_record(m, "fusion"), Catch::Contains("\"w_coarse_local_contrast\""));
+  // fusing again (other weights) starts from the kept chain map, not from the fused one: the
+  // chain's weight alone gives the chain's map back, min-max normalised
+  FusionOptions only_chain;
+  only_chain.weights = one_hot(2);
+  fuse(m, only_chain);
+  std::vector<double> c = chain;
+  minmax_normalise(c, active);
+  const std::vector<double> again = vertex_values(m, props::saliency);
+  for (std::size_t i = 0; i < n; ++i) REQUIRE(again[i] == Approx(c[i]).margin(1e-6));
+  // a new smooth run drops the fusion's record and the kept chain
+  smooth(m);
+  CHECK(run_record(m, "fusion").empty());
+  CHECK_FALSE(props::find(m, props::saliency_chain).has_value());
+}
+
+TEST_CASE("the coarse descriptors at a sample: sampled rows exact, the rest from a nearby sample") {
+  Mesh m = chained_dumbbell();
+  const std::size_t n = m.n_vertices();
+  // describe's selection: the flagged rows are those of the full computation, the others 0
+  DescribeOptions d;
+  d.radius = 0.06;
+  std::vector<unsigned char> only(n, 0);
+  for (std::size_t i = 0; i < n; i += 7) only[i] = 1;
+  const auto full = zernike_descriptors(m, d), part = zernike_descriptors(m, d, nullptr, &only);
+  const std::size_t dim = full.size() / n;
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t k = 0; k < dim; ++k) REQUIRE(part[i * dim + k] == (only[i] ? full[i * dim + k] : 0.0f));
+  // the fusion's sample: every k-th vertex, k = ceil(n / coarse_samples)
+  FusionOptions all, sampled;
+  sampled.coarse_max_vertices = 10;
+  sampled.coarse_samples = n / 5;
+  FusionResult ra, rs;
+  const auto ca = fusion_cues(m, all, &ra), cs = fusion_cues(m, sampled, &rs);
+  const std::size_t stride = (n + sampled.coarse_samples - 1) / sampled.coarse_samples;
+  CHECK(ra.coarse_samples == n);
+  CHECK(rs.coarse_samples == (n + stride - 1) / stride);
+  // the per-vertex coarse distance (cue 8) from the nearest sample follows the full one (this
+  // small mesh, one vertex in 6 sampled: measured 0.89)
+  double sab = 0, saa = 0, sbb = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double a = ca[i * kFusionCues + 8], b = cs[i * kFusionCues + 8];
+    sab += a * b, saa += a * a, sbb += b * b;
+  }
+  CHECK(sab / std::sqrt(saa * sbb) > 0.8);
+}
+
+TEST_CASE("fusion refuses what it cannot use") {
+  Mesh bare = dumbbell(2);
+  CHECK_THROWS_AS(fuse(bare), MissingPropertyError);
+  Mesh m = chained_dumbbell();
+  FusionOptions bad;
+  bad.weights[4] = std::nan("");
+  CHECK_THROWS_AS(fuse(m, bad), OptionError);
+  bad = FusionOptions();
+  bad.coarse_radius = 0;
+  CHECK_THROWS_AS(fuse(m, bad), OptionError);
+  height_prior(m, {0.5, UpAxis::PosY});
+  CHECK_THROWS_AS(fuse(m), InputError);  // the map already has the prior mixed in
+}
+
+TEST_CASE("weights files: a round trip, and one-line refusals") {
+  const std::string path = temp_dir() + "/weights.txt";
+  std::array<double, kFusionCues> w{};
+  for (int k = 0; k < kFusionCues; ++k) w[std::size_t(k)] = 0.125 * (k - 5);
+  write_fusion_weights(w, path);
+  CHECK(read_fusion_weights(path) == w);
+  CHECK(read_fusion_weights(path) != default_fusion_weights());
+  write_text(path, "curvature 1\n");
+  CHECK_THROWS_WITH(read_fusion_weights(path), Catch::Contains("no weight for cue 'log_curvature'"));
+  write_text(path, "curvature 1\ncurvature 2\n");
+  CHECK_THROWS_WITH(read_fusion_weights(path), Catch::Contains("given twice"));
+  write_text(path, "height 1\n");
+  CHECK_THROWS_WITH(read_fusion_weights(path), Catch::Contains("unknown cue 'height'"));
+  write_text(path, "curvature one\n");
+  CHECK_THROWS_WITH(read_fusion_weights(path), Catch::Contains("line 1"));
+  CHECK_THROWS_AS(read_fusion_weights(temp_dir() + "/absent.txt"), IOError);
+}
