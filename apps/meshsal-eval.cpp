@@ -345,7 +345,8 @@ std::vector<Candidate> read_candidates(const std::string& path, const Settings& 
 std::string method_title(const MethodSettings& s) {
   std::ostringstream title;
   title << "method " << saliency_method_name(s.method);
-  if (s.method == SaliencyMethod::Meshsal) title << ", sigma2 = " << s.saliency.sigma2;
+  if (s.method == SaliencyMethod::Meshsal)
+    title << (s.fusion ? " (the fusion)" : " (preset paper: the chain's map)") << ", sigma2 = " << s.saliency.sigma2;
   if (s.prior.weight > 0.0) title << ", height prior " << s.prior.weight << " along " << up_axis_name(s.prior.up);
   return title.str();
 }

@@ -1,5 +1,5 @@
 // bench_pipeline [DATA_DIR] [--big] [--markov] [--sigma2 S] (--markov: only the Markov table): per-stage and total times of the whole job
-// (describe, segment, saliency, smooth) on the paper's Table 1 meshes and igea, medians of 3 runs
+// (describe, segment, saliency, smooth, fusion) on the paper's Table 1 meshes and igea, medians of 3 runs
 // (1 run for the ≥ 1 M-vertex igea subdivided twice with Sqrt3, only with --big), and the peak
 // resident memory of the process (getrusage). Prints a Markdown table, then the saliency stage's
 // parts on the vase (3000 patches): the descriptor graph and both Markov passes together
@@ -31,13 +31,13 @@ using bench::peak_mib;
 namespace {
 
 void bench_mesh(const std::string& name, const Mesh& input, int runs, const SaliencyOptions& so) {
-  std::vector<double> t[5];
+  std::vector<double> t[6];
   for (int r = 0; r < runs; ++r) {
     const auto times = bench::stage_times(input, so);
-    for (int k = 0; k < 5; ++k) t[k].push_back(times[k]);
+    for (int k = 0; k < 6; ++k) t[k].push_back(times[k]);
   }
-  std::printf("| %s | %zu | %.3f | %.3f | %.3f | %.3f | %.3f | %.0f |\n", name.c_str(), input.n_vertices(),
-              median(t[0]), median(t[1]), median(t[2]), median(t[3]), median(t[4]), peak_mib());
+  std::printf("| %s | %zu | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %.0f |\n", name.c_str(), input.n_vertices(),
+              median(t[0]), median(t[1]), median(t[2]), median(t[3]), median(t[4]), median(t[5]), peak_mib());
   std::fflush(stdout);
 }
 
@@ -92,8 +92,8 @@ int main(int argc, char** argv) {
     else data = a;
   }
   set_log_level(LogLevel::Quiet);
-  std::printf("sigma2 = %g\n\n| mesh | vertices | describe s | segment s | saliency s | smooth s | total s | peak MiB |\n"
-              "|---|---|---|---|---|---|---|---|\n", so.sigma2);
+  std::printf("sigma2 = %g\n\n| mesh | vertices | describe s | segment s | saliency s | smooth s | fusion s | total s | peak MiB |\n"
+              "|---|---|---|---|---|---|---|---|---|\n", so.sigma2);
   for (const char* name : {"psb_241_bird.off", "psb_181_hand.off", "psb_361_vase.off", "psb_1_human.off",
                            "psb_281_armadillo.off", "igea.off"}) {
     if (markov_only) break;

@@ -1,5 +1,5 @@
 // bench_stages MESH [--runs N] [--lee-runs L] [--sigma2 S] [--label NAME]: one Markdown row with the
-// median wall time of each stage of the whole job (describe, segment, saliency, smooth, total) over
+// median wall time of each stage of the whole job (describe, segment, saliency, smooth, fusion, total) over
 // N runs on one mesh, the Lee 2005 baseline's median time over L runs (default N; its cost grows
 // with the square of the vertex count at its fixed relative scales), and the peak resident memory of this process (getrusage
 // ru_maxrss: reading plus the runs, so run one mesh per process, as benchmarks/report.sh does).
@@ -50,23 +50,23 @@ int main(int argc, char** argv) {
   try {
     Mesh input;
     read_mesh(path, input);
-    std::vector<double> t[6];
+    std::vector<double> t[7];
     for (int r = 0; r < runs; ++r) {
       const auto times = bench::stage_times(input, so);
-      for (int k = 0; k < 5; ++k) t[k].push_back(times[k]);
+      for (int k = 0; k < 6; ++k) t[k].push_back(times[k]);
       if (r >= (lee_runs < 0 ? runs : lee_runs)) continue;
       Mesh l = input;
       Timer s5;
       lee2005(l);
-      t[5].push_back(s5.seconds());
+      t[6].push_back(s5.seconds());
     }
-    std::printf("| %s | %zu | %.3f | %.3f | %.3f | %.3f | %.3f | %.0f | %.3f |\n", label.c_str(),
+    std::printf("| %s | %zu | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %.0f | %.3f |\n", label.c_str(),
                 input.n_vertices(), median(t[0]), median(t[1]), median(t[2]), median(t[3]),
-                median(t[4]), peak_mib(), median(t[5]));
+                median(t[4]), median(t[5]), peak_mib(), median(t[6]));
   } catch (const std::exception& e) {
     // A failed run is a result of the report: one row saying so (stdout), the reason on stderr.
     std::fprintf(stderr, "bench_stages: %s: %s\n", path.c_str(), e.what());
-    std::printf("| %s | | failed: %s | | | | | %.0f | |\n", label.c_str(), e.what(), peak_mib());
+    std::printf("| %s | | failed: %s | | | | | | %.0f | |\n", label.c_str(), e.what(), peak_mib());
     return 70;
   }
   return 0;

@@ -74,8 +74,8 @@ emit ""
 cache="$work/cache.$$"   # describe+segment shared by the meshsal runs of this report only
 mkdir -p "$cache"
 if [ $protocol_only = 0 ]; then
-header="| mesh | vertices | describe s | segment s | saliency s | smooth s | total s | peak MiB | lee2005 s |"
-rule="|---|---|---|---|---|---|---|---|---|"
+header="| mesh | vertices | describe s | segment s | saliency s | smooth s | fusion s | total s | peak MiB | lee2005 s |"
+rule="|---|---|---|---|---|---|---|---|---|---|"
 
 # ---- 1. Table 1 ---------------------------------------------------------------------------------
 emit "## 1. Per-stage times beside the paper's Table 1"
@@ -128,21 +128,21 @@ for s in $sizes; do
   emit "$row"
 done
 emit ""
-emit "| growth exponent | describe | segment | saliency | smooth | total | lee2005 |"
-emit "|---|---|---|---|---|---|---|"
+emit "| growth exponent | describe | segment | saliency | smooth | fusion | total | lee2005 |"
+emit "|---|---|---|---|---|---|---|---|"
 printf '%s\n' "${rows[@]}" | awk -F'|' '
-  { n[NR] = $3 + 0; for (c = 4; c <= 8; ++c) t[NR, c] = $c + 0; t[NR, 10] = $10 + 0; lab[NR] = $2 }
+  { n[NR] = $3 + 0; for (c = 4; c <= 9; ++c) t[NR, c] = $c + 0; t[NR, 11] = $11 + 0; lab[NR] = $2 }
   function slope(a, b, c) { return (t[a,c] > 0 && t[b,c] > 0) ? log(t[b,c] / t[a,c]) / log(n[b] / n[a]) : 0 }
   END {
-    cols = "4 5 6 7 8 10"; split(cols, cs, " ")
+    cols = "4 5 6 7 8 9 11"; split(cols, cs, " ")
     for (i = 2; i <= NR; ++i) {
       line = "| " lab[i-1] " -> " lab[i] " |"
-      for (k = 1; k <= 6; ++k) line = line sprintf(" %.2f |", slope(i-1, i, cs[k]))
+      for (k = 1; k <= 7; ++k) line = line sprintf(" %.2f |", slope(i-1, i, cs[k]))
       print line
     }
     if (NR > 2) {
       line = "| fit over all sizes |"
-      for (k = 1; k <= 6; ++k) {
+      for (k = 1; k <= 7; ++k) {
         c = cs[k]; sx = sy = sxx = sxy = 0; m = 0
         for (i = 1; i <= NR; ++i) if (t[i,c] > 0) { x = log(n[i]); y = log(t[i,c]); sx += x; sy += y; sxx += x*x; sxy += x*y; ++m }
         line = line sprintf(" %.2f |", (m > 1) ? (m*sxy - sx*sy) / (m*sxx - sx*sx) : 0)
@@ -169,11 +169,15 @@ emit ""
 emit "\`meshsal-eval --dataset ../shared/data/gaze --method M $only\` (docs/evaluation.md explains the"
 emit "metrics, the study of sigma2 and which stage loses the signal). LCC area = area-weighted LCC;"
 emit "KLD: lower is better; \"failed\": the map could not be computed (solver error). \"curvature"
-emit "--height-prior 1\" is the height along +y alone (the viewing prior, meshsal/prior.h)."
+emit "--height-prior 1\" is the height along +y alone (the viewing prior, meshsal/prior.h). Every row"
+emit "is in sample, and the first (meshsal, the default: the fusion) most of all: its weights were"
+emit "fitted on these 14 meshes. Its cross-validated figures are in §5; the \"--preset paper\" rows are"
+emit "the paper's chain without the fusion."
 emit ""
 summary=()
-for cfg in "meshsal|" "meshsal|--sigma2 0.006667" "meshsal|--background flattest" \
-           "meshsal|--background lowest --height-weight 1" "lee2005|" "curvature|" \
+for cfg in "meshsal|" "meshsal|--preset paper" "meshsal|--preset paper --sigma2 0.006667" \
+           "meshsal|--preset paper --background flattest" \
+           "meshsal|--preset paper --background lowest --height-weight 1" "lee2005|" "curvature|" \
            "lee2005|--height-prior 0.5" "curvature|--height-prior 0.5" "curvature|--height-prior 1"; do
   method="${cfg%%|*}"; extra="${cfg#*|}"
   echo "report.sh: scoring $method $extra" >&2

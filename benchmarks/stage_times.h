@@ -2,6 +2,7 @@
 #pragma once
 
 #include <meshsal/describe.h>
+#include <meshsal/fusion.h>
 #include <meshsal/log.h>
 #include <meshsal/saliency.h>
 #include <meshsal/segment.h>
@@ -11,10 +12,11 @@
 
 namespace meshsal::bench {
 
-/// {describe, segment, saliency, smooth, total} seconds of one run on a copy of `input`.
-inline std::array<double, 5> stage_times(const Mesh& input, const SaliencyOptions& so) {
+/// {describe, segment, saliency, smooth, fusion, total} seconds of one run on a copy of `input`
+/// (the default map: the fusion after the smooth stage, fusion.h).
+inline std::array<double, 6> stage_times(const Mesh& input, const SaliencyOptions& so) {
   Mesh m = input;
-  std::array<double, 5> t{};
+  std::array<double, 6> t{};
   Timer total;
   Timer step;
   describe(m);
@@ -28,7 +30,10 @@ inline std::array<double, 5> stage_times(const Mesh& input, const SaliencyOption
   step = Timer();
   smooth(m);
   t[3] = step.seconds();
-  t[4] = total.seconds();
+  step = Timer();
+  fuse(m);
+  t[4] = step.seconds();
+  t[5] = total.seconds();
   return t;
 }
 
