@@ -12,6 +12,8 @@
 #include <meshsal/segment.h>
 #include <meshsal/smooth.h>
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
 #include <random>
@@ -181,4 +183,46 @@ TEST_CASE("weights files: a round trip, and one-line refusals") {
   write_text(path, "curvature one\n");
   CHECK_THROWS_WITH(read_fusion_weights(path), Catch::Contains("line 1"));
   CHECK_THROWS_AS(read_fusion_weights(temp_dir() + "/absent.txt"), IOError);
+}
+
+TEST_CASE("the fused map has the same bits for any thread count, and a component without a sample") {
+  // the dumbbell and a small far copy of it whose vertices (after the dumbbell's) hold no sample:
+  // the copy computes its own coarse descriptors
+  Mesh m = dumbbell(3);
+  const std::size_t n0 = m.n_vertices();
+  const Mesh far = transformed(dumbbell(1), 3u, 0.2, Vec3(40, 0, 0));
+  for (auto v : far.vertices()) m.add_vertex(far.point(v));
+  for (auto f : far.faces()) {
+    std::vector<Mesh::VertexHandle> c;
+    for (auto v : far.fv_range(f)) c.push_back(Mesh::VertexHandle(int(n0) + v.idx()));
+    m.add_face(c);
+  }
+  describe(m);
+  SegmentOptions so;
+  so.segments = 8;
+  so.patches = 120;
+  segment(m, so);
+  saliency(m);
+  smooth(m);
+  // a sample size whose every-k-th vertices all fall on the dumbbell
+  const std::size_t n = m.n_vertices();
+  FusionOptions o;
+  o.coarse_max_vertices = 10;
+  std::size_t stride = 0;
+  for (std::size_t samples = 4; samples < 40 && !stride; ++samples) {
+    const std::size_t k = (n + samples - 1) / samples;
+    bool hit = false;
+    for (std::size_t i = n0; i < n; ++i) hit = hit || i % k == 0;
+    if (!hit) stride = k, o.coarse_samples = samples;
+  }
+  REQUIRE(stride > 0);
+  omp_set_num_threads(1);
+  FusionResult r1;
+  const auto c1 = fusion_cues(m, o, &r1);
+  omp_set_num_threads(2);
+  FusionResult r2;
+  const auto c2 = fusion_cues(m, o, &r2);
+  CHECK(c1 == c2);
+  CHECK(r1.coarse_samples == (n + stride - 1) / stride + (n - n0));  // the far copy's own
+  for (double x : c1) REQUIRE(std::isfinite(x));
 }

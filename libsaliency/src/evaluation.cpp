@@ -121,7 +121,7 @@ std::vector<std::pair<std::string, std::vector<double>>> diagnostic_maps(const M
   maps.emplace_back("zernike distinctiveness (patch)", dp);
   maps.emplace_back("S_b (background pass)", source_values(mesh, props::saliency_background.name));
   maps.emplace_back("S_f (before smoothing)", source_values(mesh, props::saliency_foreground.name));
-  maps.emplace_back("final (smoothed)", source_values(mesh, props::saliency.name));
+  maps.emplace_back("final (the map written)", source_values(mesh, props::saliency.name));
   maps.emplace_back("oracle: patch mean of GT", oracle);
   // The viewing prior alone (prior.h): vertices 0..n-1 are the input file's, in order.
   std::vector<double> height = height_map(mesh, up);

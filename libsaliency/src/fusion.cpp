@@ -236,6 +236,19 @@ std::vector<float> coarse_descriptors(const Mesh& mesh, const FusionOptions& o, 
     if (!only[i] && from[i] >= 0)
       std::copy_n(z.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(from[i]) * dim), dim,
                   z.begin() + static_cast<std::ptrdiff_t>(i * dim));
+  // vertices of a face in a component without a sample get their own descriptor
+  const std::vector<char> active = in_face(mesh);
+  std::vector<unsigned char> rest(nv, 0);
+  std::size_t n_rest = 0;
+  for (std::size_t i = 0; i < nv; ++i)
+    if (from[i] < 0 && active[i]) rest[i] = 1, ++n_rest;
+  if (n_rest > 0) {
+    const std::vector<float> zr = zernike_descriptors(mesh, d, nullptr, &rest);
+    for (std::size_t i = 0; i < nv; ++i)
+      if (rest[i])
+        std::copy_n(zr.begin() + static_cast<std::ptrdiff_t>(i * dim), dim, z.begin() + static_cast<std::ptrdiff_t>(i * dim));
+    *samples += n_rest;
+  }
   return z;
 }
 

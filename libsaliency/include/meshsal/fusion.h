@@ -28,7 +28,7 @@
 // Meshes with more than `coarse_max_vertices` vertices get the coarse descriptors at about
 // `coarse_samples` of them, every k-th vertex by index (so the same vertices for a rotated copy),
 // and every other vertex takes the descriptor of the nearest sampled vertex along the mesh's edges
-// (ties: the lower index): a coarse descriptor costs as many triangles as lie within its radius,
+// (ties: the lower index; a component without a sample computes its own): a coarse descriptor costs as many triangles as lie within its radius,
 // which grows with the resolution. The patch-level cues (3 and 5–7, 9–11) are smoothed before
 // they are weighted: each patch's value averaged 3 times with its neighbours' (the patch graph),
 // then per vertex over the vertex rings as the smooth stage's explicit rule does at spread 1 (the
