@@ -23,9 +23,8 @@ using namespace meshsal::test;
 
 namespace {
 
-// The chain's stages on a small two-part mesh (counts clamped to what it allows).
-Mesh chained_dumbbell() {
-  Mesh m = dumbbell(3);
+// The chain's stages on a small mesh, by default a two-part one (counts clamped to what it allows).
+Mesh chained_dumbbell(Mesh m = dumbbell(3)) {
   describe(m);
   SegmentOptions so;
   so.segments = 8;
@@ -197,13 +196,7 @@ TEST_CASE("the fused map has the same bits for any thread count, and a component
     for (auto v : far.fv_range(f)) c.push_back(Mesh::VertexHandle(int(n0) + v.idx()));
     m.add_face(c);
   }
-  describe(m);
-  SegmentOptions so;
-  so.segments = 8;
-  so.patches = 120;
-  segment(m, so);
-  saliency(m);
-  smooth(m);
+  m = chained_dumbbell(m);
   // a sample size whose every-k-th vertices all fall on the dumbbell
   const std::size_t n = m.n_vertices();
   FusionOptions o;
