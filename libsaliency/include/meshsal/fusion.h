@@ -17,7 +17,8 @@
 //  and the coarse descriptors at `coarse_radius` (4 r by default, computed here):
 //    4 / 8   ‖z_v − z̄‖, the vertex's distance to the mean descriptor;
 //    5 / 9   rarity of its patch: −log Σ_j a_j exp(−‖Z_p − Z_j‖² / h) / Σ_j a_j over the patches
-//            j (Z = patch means, a = patch areas, h = the median squared patch distance);
+//            j (Z = patch means, a = patch areas, h = the median squared distance of the pairs
+//            in every k-th patch's row, k = ⌈patches / 1000⌉);
 //    6 / 10  global contrast of its patch: Σ_j a_j ‖Z_p − Z_j‖ / Σ_j a_j;
 //    7 / 11  local contrast: ‖Z_p − mean of Z over the patches within two patch rings‖.
 // Weights come from `meshsal-eval --dataset DIR --train-fusion FILE` (ridge least squares of the
