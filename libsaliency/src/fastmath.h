@@ -11,9 +11,11 @@ namespace meshsal::detail {
 // x = k·ln 2 + r with |r| ≤ ln 2 / 2 (k by rounding through 1.5·2⁵², ln 2 split in two parts),
 // exp(r) by its Taylor series to degree 13 (truncation < 1e-17 relative), 2^k built from the
 // exponent bits. Within 2 ulp of std::exp; 0 below −708 (where 2^k would be subnormal).
-inline double exp_nonpositive(double x) {
+inline double exp_nonpositive(double x_in) {
   constexpr double log2e = 1.4426950408889634, ln2_hi = 0.693145751953125, ln2_lo = 1.4286068203094173e-06;
   constexpr double shifter = 6755399441055744.0;  // 1.5·2⁵²: adding it rounds to an integer
+  // below −708 the result is 0; clamping first keeps k + 1023 positive (no shift of a negative)
+  const double x = x_in < -708.0 ? -708.0 : x_in;
   const double t = x * log2e + shifter;
   const double k = t - shifter;
   const double r = (x - k * ln2_hi) - k * ln2_lo;
@@ -37,7 +39,7 @@ inline double exp_nonpositive(double x) {
   const std::int64_t e = (bits_t - bits_s + 1023) << 52;  // k + 1023 in the exponent field
   double scale;
   std::memcpy(&scale, &e, sizeof e);
-  return x < -708.0 ? 0.0 : p * scale;
+  return x_in < -708.0 ? 0.0 : p * scale;
 }
 
 }  // namespace meshsal::detail
