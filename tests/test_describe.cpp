@@ -154,7 +154,7 @@ void check_rigid_invariance(const Mesh& m) {
     // the frame or on how the vertices are grouped, so only float rounding differs. Rounding can
     // still flip a discrete choice (a line through a shared edge, two hits at equal |t|), which
     // moves a modulus by ~1e-5 at most. Measured on every mesh in ../shared/data/meshes and the
-    // bunny: all vertices within 1e-5 but 2 of fandisk's 6 475 (2.1e-5).
+    // bunny: all vertices within 1e-5 but 1 of fandisk's 6 475 (2.1e-5).
     INFO("vertices within 1e-5: " << close << " of " << m.n_vertices() << ", largest difference " << worst);
     CHECK(double(close) / double(m.n_vertices()) >= 0.999);
     CHECK(worst <= 1e-4);
