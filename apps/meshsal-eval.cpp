@@ -552,11 +552,15 @@ void run_cv(const CvInput& in, const CrossValidationOptions& co, const std::stri
     if (fp) out << " **" << num(m.fp_percentile, 3) << "** | **" << num(m.fp_top, 3) << "** |";
     out << "\n";
   }
-  out << "\nevery candidate on each held-out fold: LCC / AUC (* = the fold's chosen set)\n\n| # | line |";
-  for (std::size_t f = 0; f < r.folds; ++f) out << " fold " << f + 1 << " |";
-  out << "\n|---|---|";
-  for (std::size_t f = 0; f < r.folds; ++f) out << "---|";
-  out << "\n";
+  auto fold_header = [&out](std::size_t folds) {  // "| # | line | fold 1 | ... |" and its rule
+    out << "| # | line |";
+    for (std::size_t f = 0; f < folds; ++f) out << " fold " << f + 1 << " |";
+    out << "\n|---|---|";
+    for (std::size_t f = 0; f < folds; ++f) out << "---|";
+    out << "\n";
+  };
+  out << "\nevery candidate on each held-out fold: LCC / AUC (* = the fold's chosen set)\n\n";
+  fold_header(r.folds);
   for (std::size_t c = 0; c < nc; ++c) {
     out << "| " << c + 1 << " | `" << in.candidates[c].text << "` |";
     for (auto& cf : r.per_fold)
@@ -565,11 +569,8 @@ void run_cv(const CvInput& in, const CrossValidationOptions& co, const std::stri
     out << "\n";
   }
   if (fp) {
-    out << "\nevery candidate on each held-out feature-point fold: percentile / top 20 % (* = chosen)\n\n| # | line |";
-    for (std::size_t f = 0; f < r.fp_folds; ++f) out << " fold " << f + 1 << " |";
-    out << "\n|---|---|";
-    for (std::size_t f = 0; f < r.fp_folds; ++f) out << "---|";
-    out << "\n";
+    out << "\nevery candidate on each held-out feature-point fold: percentile / top 20 % (* = chosen)\n\n";
+    fold_header(r.fp_folds);
     for (std::size_t c = 0; c < nc; ++c) {
       out << "| " << c + 1 << " | `" << in.candidates[c].text << "` |";
       for (std::size_t f = 0; f < r.fp_folds; ++f) {

@@ -284,6 +284,25 @@ std::vector<double> fused_map(const FusionSample& sample, const std::array<doubl
   return m;
 }
 
+namespace {
+
+// compute_map, or false with the message when the map cannot be computed: a numerical failure of
+// one mesh's map (SolverError) is a result ("failed"), not the end of the study; bad files still
+// stop the run.
+bool map_or_failure(Mesh& mesh, const std::string& path, const std::string& name, const MethodSettings& s,
+                    const std::string& cache, std::string& failure) {
+  try {
+    compute_map(mesh, path, name, s, cache);
+    return true;
+  } catch (const SolverError& e) {
+    log_warning(name + ": the map could not be computed (" + e.what() + "); its row is 'failed'");
+    failure = e.what();
+    return false;
+  }
+}
+
+}  // namespace
+
 // ---- gaze dataset --------------------------------------------------------------------------------
 
 std::vector<GazeItem> gaze_dataset(const std::string& dir, const std::vector<std::string>& only) {
@@ -312,15 +331,9 @@ MeshEvaluation evaluate_gaze_mesh(const GazeItem& item, const MethodSettings& s,
   r.name = item.name;
   const std::vector<double> gt = read_values_txt(item.ground_truth);
   Mesh mesh;
-  try {
-    compute_map(mesh, item.mesh, item.name, s, o.cache);
-  } catch (const SolverError& e) {
-    // A numerical failure of one mesh's map is a result (reported as "failed"), not the end of
-    // the study; bad files still stop the run.
-    log_warning(item.name + ": the map could not be computed (" + e.what() + "); its row is 'failed'");
+  if (!map_or_failure(mesh, item.mesh, item.name, s, o.cache, r.failure)) {
     r.vertices = gt.size();
     r.failed = true;
-    r.failure = e.what();
     r.scores.lcc = r.scores.lcc_weighted = r.scores.auc = r.scores.nss = r.scores.kld = kNaN;
     return r;
   }
@@ -455,12 +468,8 @@ FeaturePointEvaluation evaluate_feature_point_mesh(const FeaturePointItem& item,
   r.name = item.name;
   const std::vector<FeaturePoint> pts = read_feature_points(item.points);
   Mesh mesh;
-  try {
-    compute_map(mesh, item.mesh, item.name, s, o.cache);
-  } catch (const SolverError& e) {
-    log_warning(item.name + ": the map could not be computed (" + e.what() + "); its row is 'failed'");
+  if (!map_or_failure(mesh, item.mesh, item.name, s, o.cache, r.failure)) {
     r.failed = true;
-    r.failure = e.what();
     r.scores.points = pts.size();
     r.scores.percentile = r.scores.top_share = kNaN;
     return r;

@@ -286,6 +286,7 @@ struct RawCues {
   std::vector<char> active;
   int vertex_steps = 1;                  // the smooth stage's explicit rule at spread 1
   std::size_t coarse_samples = 0;
+  bool again = false;                    // an earlier fusion kept the chain's map aside
 };
 
 RawCues raw_cues(const Mesh& mesh, const FusionOptions& o) {
@@ -294,12 +295,13 @@ RawCues raw_cues(const Mesh& mesh, const FusionOptions& o) {
   const auto hp = props::require(mesh, props::patch, "fusion");
   const auto hf = props::require(mesh, props::saliency_foreground, "fusion");
   // the chain's map: kept aside by an earlier fusion, else the smooth stage's
-  const bool again = !run_record(mesh, "fusion").empty() && props::find(mesh, props::saliency_chain);
-  const auto hs = again ? *props::find(mesh, props::saliency_chain) : props::require(mesh, props::saliency, "fusion");
-  if (!again && !run_record(mesh, "prior").empty())
+  RawCues rc;
+  const auto kept = props::find(mesh, props::saliency_chain);
+  rc.again = kept && !run_record(mesh, "fusion").empty();
+  const auto hs = rc.again ? *kept : props::require(mesh, props::saliency, "fusion");
+  if (!rc.again && !run_record(mesh, "prior").empty())
     throw InputError("fusion: meshsal.saliency already has the height prior mixed in (fuse before --height-prior)");
   const std::size_t nv = mesh.n_vertices();
-  RawCues rc;
   rc.active = in_face(mesh);
   const std::vector<char>& active = rc.active;
   rc.patch.resize(nv);
@@ -432,9 +434,8 @@ FusionResult fuse(Mesh& mesh, const FusionOptions& o) {
   const std::vector<char>& active = rc.active;
   minmax_normalise(s, active, &res.min_value, &res.max_value);
   // keep the chain's map (unless an earlier fusion already did) and write the fused one
-  const bool again = !run_record(mesh, "fusion").empty() && props::find(mesh, props::saliency_chain);
   const auto hs = props::get_or_add(mesh, props::saliency);
-  if (!again) {
+  if (!rc.again) {
     const auto hc = props::get_or_add(mesh, props::saliency_chain);
     for (auto v : mesh.vertices()) mesh.property(hc, v) = mesh.property(hs, v);
   }
