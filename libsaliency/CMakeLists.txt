@@ -24,7 +24,9 @@ function(meshsal_add_module name)
   set(MESHSAL_MODULES ${MESHSAL_MODULES} ${target} CACHE INTERNAL "")
 endfunction()
 
-meshsal_add_module(core SOURCES src/io.cpp src/log.cpp src/properties.cpp src/geometry.cpp
+meshsal_add_module(core SOURCES src/io.cpp src/read_obj.cpp src/read_off.cpp src/read_om.cpp src/read_ply.cpp
+                                src/log.cpp src/properties.cpp src/validate.cpp
+                                src/geometry.cpp
                                 src/spatial.cpp)
 meshsal_add_module(export SOURCES src/colormap.cpp src/export.cpp DEPENDS core)
 meshsal_add_module(describe SOURCES src/describe.cpp DEPENDS core)

@@ -7,6 +7,7 @@
 #include <meshsal/log.h>
 #include <meshsal/properties.h>
 #include <meshsal/smooth.h>
+#include <meshsal/validate.h>
 
 #include "fastmath.h"
 #include "simd.h"
@@ -291,6 +292,7 @@ struct RawCues {
 
 RawCues raw_cues(const Mesh& mesh, const FusionOptions& o) {
   check_options(o);
+  validate_stage_inputs(mesh, "fusion");
   const auto hz = props::require(mesh, props::zernike, "fusion");
   const auto hp = props::require(mesh, props::patch, "fusion");
   const auto hf = props::require(mesh, props::saliency_foreground, "fusion");

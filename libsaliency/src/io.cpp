@@ -3,12 +3,17 @@
 #include <meshsal/log.h>
 #include <meshsal/properties.h>
 
+#include "readers.h"
+
 #include <OpenMesh/Core/IO/IOManager.hh>
 #include <OpenMesh/Core/IO/MeshIO.hh>
 #include <OpenMesh/Core/IO/importer/ImporterT.hh>
 #include <OpenMesh/Core/Mesh/PolyMesh_ArrayKernelT.hh>
 #include <OpenMesh/Core/System/omstream.hh>
 
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -53,7 +58,7 @@ public:
   void set_point(OpenMesh::VertexHandle vh, const OpenMesh::Vec3f& p) override {
     if (vh.is_valid() && static_cast<std::size_t>(vh.idx()) < file_index_.size() &&
         file_index_[vh.idx()] >= 0)
-      points[file_index_[vh.idx()]] = Vec3(p[0], p[1], p[2]);
+      soup.points[file_index_[vh.idx()]] = Vec3(p[0], p[1], p[2]);
     ImporterT<ScratchMesh>::set_point(vh, p);
   }
   OpenMesh::FaceHandle add_face(const VHandles& corners) override {
@@ -69,8 +74,8 @@ public:
       }
       f.push_back(i);
     }
-    face_start.push_back(static_cast<int>(face_corners.size()));
-    face_corners.insert(face_corners.end(), f.begin(), f.end());
+    soup.face_start.push_back(static_cast<int>(soup.face_corners.size()));
+    soup.face_corners.insert(soup.face_corners.end(), f.begin(), f.end());
     return scratch_.new_face();  // a valid handle for readers that attach colours to it
   }
 
@@ -98,16 +103,15 @@ public:
   void set_status(OpenMesh::EdgeHandle, const OpenMesh::Attributes::StatusInfo&) override {}
   void request_face_texcoords2D() override {}
 
-  std::vector<Vec3> points;
-  std::vector<int> face_corners, face_start;
+  detail::PolygonSoup soup;
   std::size_t invalid_faces = 0;
 
 private:
   OpenMesh::VertexHandle record_vertex(const Vec3& p) {
     auto vh = scratch_.new_vertex();
     if (static_cast<std::size_t>(vh.idx()) >= file_index_.size()) file_index_.resize(vh.idx() + 1, -1);
-    file_index_[vh.idx()] = static_cast<int>(points.size());
-    points.push_back(p);
+    file_index_[vh.idx()] = static_cast<int>(soup.points.size());
+    soup.points.push_back(p);
     return vh;
   }
   ScratchMesh& scratch_;
@@ -126,7 +130,7 @@ void check_points(const Mesh& mesh, const std::string& path) {
 }
 
 // Builds the triangle mesh from recorded polygons.
-void build_triangle_mesh(const RecordingImporter& rec, Mesh& mesh, ReadReport& rep) {
+void build_triangle_mesh(const detail::PolygonSoup& rec, Mesh& mesh, ReadReport& rep) {
   const std::size_t nv = rec.points.size();
   rep.file_vertices = nv;
   rep.file_faces = rec.face_start.size();
@@ -221,26 +225,33 @@ void read_non_om(const std::string& path, std::istream* in, const std::string& f
   } catch (const std::exception& e) {
     throw InputError(where(path) + ": not a readable ." + fmt + " file (" + e.what() + ")");
   }
-  if (!ok || rec.invalid_faces || rec.face_start.empty()) check_text_numbers(path, in);
+  if (!ok || rec.invalid_faces || rec.soup.face_start.empty()) check_text_numbers(path, in);
   if (!ok) throw InputError(where(path) + ": not a readable ." + fmt + " file");
   if (rec.invalid_faces)
     throw InputError(where(path) + ": " + std::to_string(rec.invalid_faces) +
                      " face(s) refer to vertices that do not exist");
-  if (rec.points.empty()) throw InputError(where(path) + ": no vertices (empty or not ." + fmt + ")");
-  build_triangle_mesh(rec, mesh, rep);
+  if (rec.soup.points.empty()) throw InputError(where(path) + ": no vertices (empty or not ." + fmt + ")");
+  build_triangle_mesh(rec.soup, mesh, rep);
   if (mesh.n_faces() == 0) check_text_numbers(path, in);
 }
 
-// The .om header: 'O','M', mesh kind, version, then n_vertices, n_faces, n_edges (uint32 LE).
-void check_om_header(const std::string& bytes, const std::string& path) {
-  if (bytes.size() < 16 || bytes[0] != 'O' || bytes[1] != 'M')
-    throw InputError(where(path) + ": not an .om file (bad header)");
+// OBJ, OFF and PLY through meshsal's own readers (readers.h), then the triangle mesh.
+void read_soup_format(std::string_view bytes, const std::string& path, const std::string& fmt, Mesh& mesh,
+                      ReadReport& rep) {
+  detail::PolygonSoup soup;
+  if (fmt == "obj") detail::read_obj(bytes, where(path), soup);
+  else if (fmt == "off") detail::read_off(bytes, where(path), soup);
+  else detail::read_ply(bytes, where(path), soup);
+  if (soup.points.empty()) throw InputError(where(path) + ": no vertices (empty or not ." + fmt + ")");
+  build_triangle_mesh(soup, mesh, rep);
 }
+
+bool has_own_reader(const std::string& fmt) { return fmt == "obj" || fmt == "off" || fmt == "ply"; }
 
 // Reads from a string's bytes in place (std::istringstream would copy a file of hundreds of MB).
 class BytesBuffer : public std::streambuf {
 public:
-  explicit BytesBuffer(const std::string& bytes) {
+  explicit BytesBuffer(std::string_view bytes) {
     char* p = const_cast<char*>(bytes.data());  // only read through the get area
     setg(p, p, p + bytes.size());
   }
@@ -258,34 +269,39 @@ protected:
   }
 };
 
-void read_om_bytes(const std::string& bytes, const std::string& path, Mesh& mesh, ReadReport& rep) {
-  check_om_header(bytes, path);
-  BytesBuffer buffer(bytes);
-  std::istream is(&buffer);
-  OpenMesh::IO::Options opt = OpenMesh::IO::Options::Custom;
-  mesh.clear();
-  bool ok = false;
-  try {
-    ok = OpenMesh::IO::read_mesh(mesh, is, ".om", opt);
-  } catch (const std::exception& e) {
-    throw InputError(where(path) + ": unreadable .om file (" + e.what() + ")");
-  }
-  // OpenMesh reports success on some truncated files: the stream must have been consumed in full
-  // without a failed read.
-  if (!ok || is.bad() || (is.fail() && !is.eof()))
-    throw InputError(where(path) + ": unreadable or truncated .om file");
-  if (is.eof() && is.fail())
-    throw InputError(where(path) + ": truncated .om file");
+void read_om_bytes(std::string_view bytes, const std::string& path, Mesh& mesh, ReadReport& rep) {
+  detail::read_om(bytes, where(path), mesh);
   rep.file_vertices = mesh.n_vertices();
   rep.file_faces = mesh.n_faces();
-  keep_all_properties(mesh);
   if (auto h = props::find(mesh, props::format_version)) {
     if (mesh.property(*h) > props::kFormatVersion)
       throw InputError(where(path) + ": written by a newer meshsal (format " +
                        std::to_string(mesh.property(*h)) + ", this one reads up to " +
                        std::to_string(props::kFormatVersion) + ")");
   }
-  if (!props::find(mesh, props::source_vertex)) {
+  // The map back to the input file's vertices indexes every per-vertex output: it must be what
+  // build_triangle_mesh wrote (the file's vertices first, as themselves; copies after them).
+  std::size_t n_source = mesh.n_vertices();
+  if (auto h = props::find(mesh, props::source_vertex_count)) {
+    const int c = mesh.property(*h);
+    if (c < 1 || static_cast<std::size_t>(c) > mesh.n_vertices())
+      throw InputError(where(path) + ": mesh property 'meshsal.source_vertex_count' is " + std::to_string(c) +
+                       ", the file has " + std::to_string(mesh.n_vertices()) + " vertices");
+    n_source = static_cast<std::size_t>(c);
+  }
+  if (auto h = props::find(mesh, props::source_vertex)) {
+    for (auto v : mesh.vertices()) {
+      const int s = mesh.property(*h, v);
+      const std::size_t i = static_cast<std::size_t>(v.idx());
+      if (i < n_source ? s != v.idx() : (s < 0 || static_cast<std::size_t>(s) >= n_source))
+        throw InputError(where(path) + ": vertex property 'meshsal.source_vertex' is " + std::to_string(s) +
+                         " at vertex " + std::to_string(i) + " (the file's " + std::to_string(n_source) +
+                         " vertices map to themselves, copies to one of them)");
+    }
+  } else {
+    if (n_source != mesh.n_vertices())
+      throw InputError(where(path) + ": mesh property 'meshsal.source_vertex_count' is " + std::to_string(n_source) +
+                       " but the vertex property 'meshsal.source_vertex' is missing");
     // An .om that meshsal did not write: its vertices are the source vertices.
     auto hs = props::get_or_add(mesh, props::source_vertex);
     for (auto v : mesh.vertices()) mesh.property(hs, v) = v.idx();
@@ -294,9 +310,56 @@ void read_om_bytes(const std::string& bytes, const std::string& path, Mesh& mesh
     if (mesh.is_isolated(v)) ++rep.isolated_vertices;
 }
 
+// The whole stream, read in blocks (a character iterator is several times slower on 100 MB).
 std::string slurp(std::istream& in) {
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  std::string bytes;
+  constexpr std::size_t kBlock = std::size_t(1) << 20;
+  while (in) {
+    const std::size_t old = bytes.size();
+    bytes.resize(old + kBlock);
+    in.read(&bytes[old], static_cast<std::streamsize>(kBlock));
+    bytes.resize(old + static_cast<std::size_t>(in.gcount()));
+  }
+  if (in.bad()) throw IOError("read failed");
+  return bytes;
 }
+
+// A regular file's bytes, mapped read-only (no copy, no zero-filled buffer: at 100 MB the page
+// faults of a fresh buffer cost more than the parsing); other files (pipes, devices) are read.
+class FileBytes {
+public:
+  explicit FileBytes(const std::string& path) {
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) throw IOError(path + ": cannot open (" + std::strerror(errno) + ")");
+    struct stat st {};
+    if (::fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0) {
+      void* p = ::mmap(nullptr, static_cast<std::size_t>(st.st_size), PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
+      if (p != MAP_FAILED) {
+        map_ = p;
+        size_ = static_cast<std::size_t>(st.st_size);
+      }
+    }
+    ::close(fd);
+    if (!map_) {
+      std::ifstream f(path, std::ios::binary);
+      if (!f) throw IOError(path + ": cannot open (" + std::strerror(errno) + ")");
+      copy_ = slurp(f);
+    }
+  }
+  ~FileBytes() {
+    if (map_) ::munmap(map_, size_);
+  }
+  FileBytes(const FileBytes&) = delete;
+  FileBytes& operator=(const FileBytes&) = delete;
+  std::string_view view() const {
+    return map_ ? std::string_view(static_cast<const char*>(map_), size_) : std::string_view(copy_);
+  }
+
+private:
+  void* map_ = nullptr;
+  std::size_t size_ = 0;
+  std::string copy_;
+};
 
 void finish_read(const std::string& path, Mesh& mesh) {
   if (mesh.n_vertices() == 0) throw InputError(where(path) + ": no vertices");
@@ -324,6 +387,8 @@ void read_mesh(std::istream& in, const std::string& format, Mesh& mesh, ReadRepo
   rep.format = format;
   if (format == "om") {
     read_om_bytes(slurp(in), "-", mesh, rep);
+  } else if (has_own_reader(format)) {
+    read_soup_format(slurp(in), "-", format, mesh, rep);
   } else if (has_extension_reader(format)) {
     const std::string bytes = slurp(in);
     BytesBuffer buffer(bytes);
@@ -355,7 +420,13 @@ void read_mesh(const std::string& path, Mesh& mesh, ReadReport* report) {
   ReadReport rep;
   rep.format = fmt;
   if (fmt == "om") {
-    read_om_bytes(slurp(f), path, mesh, rep);
+    f.close();
+    const FileBytes bytes(path);
+    read_om_bytes(bytes.view(), path, mesh, rep);
+  } else if (has_own_reader(fmt)) {
+    f.close();
+    const FileBytes bytes(path);
+    read_soup_format(bytes.view(), path, fmt, mesh, rep);
   } else {
     f.close();
     read_non_om(path, nullptr, fmt, mesh, rep);

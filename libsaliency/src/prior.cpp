@@ -2,6 +2,7 @@
 #include <meshsal/log.h>
 #include <meshsal/prior.h>
 #include <meshsal/properties.h>
+#include <meshsal/validate.h>
 
 #include <algorithm>
 #include <cmath>
@@ -14,6 +15,7 @@ HeightPriorResult height_prior(Mesh& mesh, const HeightPriorOptions& o) {
   if (!(o.weight >= 0.0 && o.weight <= 1.0))
     throw OptionError("prior: the height prior's weight must be in [0, 1]");
   const auto hs = props::require(mesh, props::saliency, "prior");
+  validate_stage_inputs(mesh, "prior");
   if (!run_record(mesh, "prior").empty())
     throw InputError("prior: meshsal.saliency already has a height prior in it (meshsal.run.prior); "
                      "mix it into a map once");

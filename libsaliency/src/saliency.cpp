@@ -4,6 +4,7 @@
 #include <meshsal/log.h>
 #include <meshsal/properties.h>
 #include <meshsal/saliency.h>
+#include <meshsal/validate.h>
 
 #include "fastmath.h"
 #include "simd.h"
@@ -316,6 +317,7 @@ std::vector<int> absorbing_passes(const std::vector<double>& z, std::size_t dim,
 
 PatchSetup patch_setup(const Mesh& mesh, const SaliencyOptions& o, SaliencyResult& r) {
   check_options(o);
+  validate_stage_inputs(mesh, "saliency");
   PatchSetup out;
   const auto hz = props::require(mesh, props::zernike, "saliency");
   const auto hs = props::require(mesh, props::segment, "saliency");

@@ -2,6 +2,7 @@
 #include <meshsal/log.h>
 #include <meshsal/properties.h>
 #include <meshsal/segment.h>
+#include <meshsal/validate.h>
 
 #include "segment_graph.h"
 #include "spatial.h"
@@ -92,6 +93,7 @@ void label_isolated(const detail::VertexGraph& g, std::vector<int>& segment, std
 
 SegmentResult segment(Mesh& mesh, const SegmentOptions& o) {
   check_options(o);
+  validate_stage_inputs(mesh, "segment");
   int dim = 0;
   const std::vector<float> z = descriptor_matrix(mesh, dim);
   if (mesh.n_faces() == 0) throw InputError("segment: the mesh has no faces");

@@ -3,6 +3,7 @@
 #include <meshsal/log.h>
 #include <meshsal/properties.h>
 #include <meshsal/smooth.h>
+#include <meshsal/validate.h>
 
 #include "cholmod_messages.h"
 
@@ -159,6 +160,7 @@ SmoothResult smooth(Mesh& mesh, const SmoothOptions& o) {
   if (o.iterations < 0) throw OptionError("smooth: iterations must be >= 0");
   if (!(o.time >= 0.0) || !std::isfinite(o.time)) throw OptionError("smooth: time must be >= 0");
   Timer timer;
+  validate_stage_inputs(mesh, "smooth");
   const auto hf = props::require(mesh, props::saliency_foreground, "smooth");
   const auto hp = props::require(mesh, props::patch, "smooth");
   const std::size_t nv = mesh.n_vertices();
