@@ -4,6 +4,8 @@
 #   scripts/setup.sh --test           ... then run the whole test suite (ctest)
 #   scripts/setup.sh --sanitize       AddressSanitizer + UndefinedBehaviorSanitizer build (build-asan/)
 #   scripts/setup.sh --build-dir DIR  another build folder
+#   scripts/setup.sh --fuzz           only install, the fuzzers' clang-14 toolchain too (scripts/fuzz.sh
+#                                     builds and runs them)
 # Warnings are errors when MESHSAL_WERROR=ON (CI sets it).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -11,12 +13,14 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 build_dir=build
 run_tests=0
 sanitize=0
+fuzz=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --test) run_tests=1 ;;
     --sanitize) sanitize=1 ;;
+    --fuzz) fuzz=1 ;;
     --build-dir) build_dir="$2"; shift ;;
-    -h|--help) sed -n '2,8p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,10p' "$0"; exit 0 ;;
     *) echo "setup.sh: unknown option $1" >&2; exit 64 ;;
   esac
   shift
@@ -25,6 +29,8 @@ if [ "$sanitize" = 1 ] && [ "$build_dir" = build ]; then build_dir=build-asan; f
 
 packages=(cmake make g++ libopenmesh-dev libeigen3-dev libsuitesparse-dev libcli11-dev catch2
           libspectra-dev libpng-dev)
+# libFuzzer, the sanitizer runtimes and OpenMP for clang
+[ "$fuzz" = 0 ] || packages+=(clang-14 libclang-rt-14-dev libomp-14-dev)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -36,6 +42,7 @@ if [ ${#missing[@]} -gt 0 ]; then
   $sudo apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >&2
 fi
+[ "$fuzz" = 0 ] || exit 0
 
 config=(-DCMAKE_BUILD_TYPE=Release -DMESHSAL_WERROR="${MESHSAL_WERROR:-OFF}")
 if [ "$sanitize" = 1 ]; then

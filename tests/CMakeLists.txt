@@ -26,6 +26,8 @@ function(meshsal_add_test name)
 endfunction()
 
 meshsal_add_test(io core export)
+meshsal_add_test(om_reader core segment saliency smooth)
+meshsal_add_test(readers core)   # includes the internal libsaliency/src/readers.h
 meshsal_add_test(describe describe)
 meshsal_add_test(segment segment describe)
 meshsal_add_test(render render)
@@ -41,3 +43,5 @@ meshsal_add_test(cli core export)   # runs the built executables
 if(MESHSAL_BUILD_APPS)
   add_dependencies(test_cli ${MESHSAL_APP_TARGETS})
 endif()
+# every file in tests/fuzz-cases/<format>/ (what ever crashed or hung a reader) in a child process
+meshsal_add_test(fuzz_cases core)

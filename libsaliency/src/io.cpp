@@ -310,15 +310,31 @@ void read_om_bytes(std::string_view bytes, const std::string& path, Mesh& mesh, 
     if (mesh.is_isolated(v)) ++rep.isolated_vertices;
 }
 
-// The whole stream, read in blocks (a character iterator is several times slower on 100 MB).
+// The whole stream: in one read when it can tell its size (a file, a string), else in blocks that
+// double from 64 KB (a character iterator is several times slower on 100 MB; one large zeroed
+// block per read is slow on small inputs).
 std::string slurp(std::istream& in) {
   std::string bytes;
-  constexpr std::size_t kBlock = std::size_t(1) << 20;
+  const std::istream::pos_type start = in.tellg();
+  if (start != std::istream::pos_type(-1) && in.seekg(0, std::ios::end)) {
+    const std::istream::pos_type end = in.tellg();
+    in.seekg(start);
+    if (end != std::istream::pos_type(-1) && end >= start && in) {
+      bytes.resize(static_cast<std::size_t>(end - start));
+      in.read(&bytes[0], static_cast<std::streamsize>(bytes.size()));
+      bytes.resize(static_cast<std::size_t>(in.gcount()));
+      if (in.bad()) throw IOError("read failed");
+      // a stream that grew meanwhile: read the rest in blocks below
+    }
+  }
+  in.clear(in.rdstate() & std::ios::badbit);
+  std::size_t block = std::size_t(1) << 16;
   while (in) {
     const std::size_t old = bytes.size();
-    bytes.resize(old + kBlock);
-    in.read(&bytes[old], static_cast<std::streamsize>(kBlock));
+    bytes.resize(old + block);
+    in.read(&bytes[old], static_cast<std::streamsize>(block));
     bytes.resize(old + static_cast<std::size_t>(in.gcount()));
+    block = std::min(block * 2, std::size_t(1) << 26);
   }
   if (in.bad()) throw IOError("read failed");
   return bytes;

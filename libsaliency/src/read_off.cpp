@@ -89,16 +89,11 @@ long magnitude(std::string_view s) {
   return mag;
 }
 
-// A text number into a float, with the value OpenMesh's `stream >> float` gave: the token must be
-// a decimal number as the stream reads one ([sign] digits [. digits] [e [sign] digits], at least one
-// mantissa digit) and nothing else; the value is correctly rounded; one too large for a float is
-// refused as non-finite (the stream failed there), one too small becomes a signed zero (the stream
-// kept strtof's zero).
-Parsed parse_float(std::string_view tok, float& out) {
+// The syntax of a decimal number as the stream read one: [sign] digits [. digits] [e [sign] digits],
+// at least one mantissa digit, and nothing else. "nan", "inf" and the like are non_finite.
+Parsed number_syntax(std::string_view tok) {
   std::size_t i = 0;
-  const bool has_sign = !tok.empty() && (tok[0] == '+' || tok[0] == '-');
-  if (has_sign) ++i;
-  const std::size_t mantissa = i;
+  if (!tok.empty() && (tok[0] == '+' || tok[0] == '-')) ++i;
   std::size_t digits = 0;
   while (i < tok.size() && is_digit(tok[i])) ++i, ++digits;
   if (i < tok.size() && tok[i] == '.') {
@@ -113,14 +108,22 @@ Parsed parse_float(std::string_view tok, float& out) {
     while (i < tok.size() && is_digit(tok[i])) ++i;
     if (i == exponent) return Parsed::not_a_number;
   }
-  if (i != tok.size()) return Parsed::not_a_number;
+  return i == tok.size() ? Parsed::number : Parsed::not_a_number;
+}
 
+// A text number into a float, with the value OpenMesh's `stream >> float` gave: correctly rounded;
+// one too large for a float is non-finite (the stream failed there), one too small becomes a signed
+// zero (the stream kept strtof's zero).
+Parsed parse_float(std::string_view tok, float& out) {
+  const Parsed syntax = number_syntax(tok);
+  if (syntax != Parsed::number) return syntax;
+  const bool has_sign = tok[0] == '+' || tok[0] == '-';
   const char* first = tok.data() + (has_sign && tok[0] == '+' ? 1 : 0);  // from_chars takes no '+'
   const auto r = std::from_chars(first, tok.data() + tok.size(), out);
   if (r.ec == std::errc()) return Parsed::number;
   if (r.ec != std::errc::result_out_of_range) return Parsed::not_a_number;
   // Out of range: the correctly rounded value is 0 or infinite; the magnitude tells which.
-  if (magnitude(tok.substr(mantissa)) > 0) return Parsed::non_finite;
+  if (magnitude(tok.substr(has_sign ? 1 : 0)) > 0) return Parsed::non_finite;
   out = has_sign && tok[0] == '-' ? -0.0f : 0.0f;
   return Parsed::number;
 }
@@ -254,6 +257,11 @@ OffHeader parse_header(std::string_view bytes, const std::string& where) {
   OffHeader h;
   std::size_t p = 0;
   auto at = [&](std::string_view s) { return bytes.substr(p, s.size()) == s; };
+  auto first_word = [&] {
+    std::size_t end = 0;
+    while (end < bytes.size() && !is_space(bytes[end])) ++end;
+    return quoted(bytes.substr(0, end));
+  };
   if (at("ST")) h.texcoords = true, p += 2;
   if (at("C")) h.colours = true, p += 1;
   if (at("N")) h.normals = true, p += 1;
@@ -261,12 +269,12 @@ OffHeader parse_header(std::string_view bytes, const std::string& where) {
   if (at("4")) other_dimension = true, p += 1;
   if (at("n")) other_dimension = true, p += 1;
   if (!at("OFF"))
-    Text::fail(where, "not an OFF file (the first line does not start with [ST][C][N]OFF)");
+    Text::fail(where, "not an OFF file (it starts with " + first_word() + ", not [ST][C][N]OFF)");
   if (other_dimension)
     Text::fail(where, "4OFF and nOFF files (points of a dimension other than 3) are not supported");
   p += 3;
   if (p < bytes.size() && !is_space(bytes[p]) && bytes[p] != '#')
-    Text::fail(where, "not an OFF file (unknown keyword " + quoted(bytes.substr(0, p + 1)) + "...)");
+    Text::fail(where, "not an OFF file (it starts with " + first_word() + ", not [ST][C][N]OFF)");
   std::size_t q = p;
   while (q < bytes.size() && (bytes[q] == ' ' || bytes[q] == '\t')) ++q;
   if (bytes.substr(q, 6) == "BINARY") {
@@ -283,14 +291,15 @@ OffHeader parse_header(std::string_view bytes, const std::string& where) {
 // ---------------------------------------------------------------------------------------------
 // ASCII body
 
-// The vertex and face counts against the bytes left, at the least size of a vertex and of a face,
-// before anything is reserved; then against what the soup's int indices can hold.
+// The vertex and face counts against the bytes left (plus `slack`), at the least size of a vertex
+// and of a face, before anything is reserved; then against what the soup's int indices can hold.
 void check_counts(std::uint64_t nv, std::uint64_t nf, std::uint64_t vertex_bytes, std::uint64_t face_bytes,
-                  std::uint64_t left, const std::string& where) {
-  if (nv > left / vertex_bytes)
+                  std::uint64_t left, std::uint64_t slack, const std::string& where) {
+  const std::uint64_t room = left + slack;
+  if (nv > room / vertex_bytes)
     Text::fail(where, "header declares " + std::to_string(nv) + " vertices but only " + std::to_string(left) +
                           " bytes follow");
-  if (nf > (left - nv * vertex_bytes) / face_bytes)
+  if (nf > (room - nv * vertex_bytes) / face_bytes)
     Text::fail(where, "header declares " + std::to_string(nv) + " vertices and " + std::to_string(nf) +
                           " faces but only " + std::to_string(left) + " bytes follow");
   if (nv > kMaxCount) Text::fail(where, "too many vertices (" + std::to_string(nv) + ")");
@@ -317,7 +326,8 @@ void read_counts(Text& text, const OffHeader& h, const std::string& where, std::
   if (text.word_on_this_line() || text.next_word_line_is_one_integer()) read_count(text, "edge count");
   text.next_line();
 
-  check_counts(nv, nf, 2 * (h.normals ? 6 : 3), 2, text.left(), where);
+  // (slack 1: the last number of the file needs no separator after it)
+  check_counts(nv, nf, 2 * (h.normals ? 6 : 3), 2, text.left(), 1, where);
 }
 
 void read_ascii(std::string_view bytes, const std::string& where, const OffHeader& h, PolygonSoup& soup) {
@@ -341,10 +351,12 @@ void read_ascii(std::string_view bytes, const std::string& where, const OffHeade
           text.fail_here("vertex " + std::to_string(v) + ": expected a coordinate, found " + quoted(tok));
       }
     }
-    if (h.normals) {
-      for (int k = 0; k < 3; ++k)
-        if (text.token().empty())
-          Text::fail(where, "truncated: " + std::to_string(v) + " of " + std::to_string(nv) + " vertices");
+    for (int k = 0; h.normals && k < 3; ++k) {  // not kept, but they must be there and be numbers
+      const std::string_view tok = text.token();
+      if (tok.empty())
+        Text::fail(where, "truncated: " + std::to_string(v) + " of " + std::to_string(nv) + " vertices");
+      if (number_syntax(tok) == Parsed::not_a_number)
+        text.fail_here("vertex " + std::to_string(v) + ": expected a normal coordinate, found " + quoted(tok));
     }
     text.next_line();
     soup.points.emplace_back(c[0], c[1], c[2]);
@@ -360,10 +372,10 @@ void read_ascii(std::string_view bytes, const std::string& where, const OffHeade
     std::int64_t n;
     if (!parse_integer(tok, n) || n < 0)
       text.fail_here("face " + std::to_string(f) + ": expected its number of corners, found " + quoted(tok));
-    if (static_cast<std::uint64_t>(n) > text.left() / 2 ||
-        soup.face_corners.size() + static_cast<std::uint64_t>(n) > kMaxCount)
+    if (static_cast<std::uint64_t>(n) > (text.left() + 1) / 2)
       text.fail_here("face " + std::to_string(f) + " declares " + std::to_string(n) +
                      " corners but only " + std::to_string(text.left()) + " bytes follow");
+    if (soup.face_corners.size() + static_cast<std::uint64_t>(n) > kMaxCount) Text::fail(where, "too many face corners");
     soup.face_start.push_back(static_cast<int>(soup.face_corners.size()));
     for (std::int64_t k = 0; k < n; ++k) {
       const std::string_view t = text.token();
@@ -405,7 +417,7 @@ void read_binary(std::string_view bytes, const std::string& where, const OffHead
   pos += 12;  // the edge count is not used
 
   const std::uint64_t vertex_bytes = 12 + (h.normals ? 12 : 0) + (h.colours ? 12 : 0) + (h.texcoords ? 8 : 0);
-  check_counts(nv, nf, vertex_bytes, 4, left(), where);
+  check_counts(nv, nf, vertex_bytes, 4, left(), 0, where);
 
   soup.points.reserve(nv);
   for (std::uint64_t v = 0; v < nv; ++v, pos += vertex_bytes) {
@@ -423,9 +435,10 @@ void read_binary(std::string_view bytes, const std::string& where, const OffHead
       Text::fail(where, "truncated: " + std::to_string(f) + " of " + std::to_string(nf) + " faces");
     const std::uint64_t n = load_u32_le(bytes.data() + pos);
     pos += 4;
-    if (n > left() / 4 || soup.face_corners.size() + n > kMaxCount)
+    if (n > left() / 4)
       Text::fail(where, "face " + std::to_string(f) + " declares " + std::to_string(n) +
                             " corners but only " + std::to_string(left()) + " bytes follow");
+    if (soup.face_corners.size() + n > kMaxCount) Text::fail(where, "too many face corners");
     soup.face_start.push_back(static_cast<int>(soup.face_corners.size()));
     for (std::uint64_t k = 0; k < n; ++k, pos += 4) {
       const std::uint64_t i = load_u32_le(bytes.data() + pos);

@@ -515,7 +515,7 @@ bool copy_triangle_connectivity(OmContent& om, const std::string& where, Mesh& m
   }
 
   mesh.clear();
-  mesh.reserve(om.n_vertices, om.n_edges, om.n_faces);
+  mesh.reserve(om.points.size(), om.he_next.size() / 2, om.face_he.size());  // sizes of what was read
   for (std::int64_t v = 0; v < nv; ++v) mesh.add_vertex(om.points[v]);
   for (std::int64_t e = 0; e < nh / 2; ++e)
     mesh.new_edge(Mesh::VertexHandle(static_cast<int>(to[2 * e + 1])), Mesh::VertexHandle(static_cast<int>(to[2 * e])));
@@ -536,7 +536,8 @@ bool copy_triangle_connectivity(OmContent& om, const std::string& where, Mesh& m
 bool rebuild_through_add_face(const std::vector<int>& start, const std::vector<int>& corners,
                               const OmContent& om, const std::string& where, Mesh& mesh) {
   mesh.clear();
-  mesh.reserve(om.n_vertices, om.n_edges, om.n_faces);
+  // the header's edge and face counts are not checked on this path: reserve what was read
+  mesh.reserve(om.points.size(), corners.size(), corners.size());
   for (const Vec3& p : om.points) mesh.add_vertex(p);
   bool faces_kept = true;
   std::vector<Mesh::VertexHandle> tri(3);

@@ -87,14 +87,11 @@ long magnitude(std::string_view s) {
   return mag;
 }
 
-// A text number into a float, with the value OpenMesh's `stream >> float` gave: a decimal number
-// as the stream reads one ([sign] digits [. digits] [e [sign] digits]) and nothing else, correctly
-// rounded; too large for a float is non-finite (the stream failed), too small a signed zero.
-Parsed parse_float(std::string_view tok, float& out) {
+// The syntax of a decimal number as the stream read one: [sign] digits [. digits] [e [sign] digits],
+// at least one mantissa digit, and nothing else. "nan", "inf" and the like are non_finite.
+Parsed number_syntax(std::string_view tok) {
   std::size_t i = 0;
-  const bool has_sign = !tok.empty() && (tok[0] == '+' || tok[0] == '-');
-  if (has_sign) ++i;
-  const std::size_t mantissa = i;
+  if (!tok.empty() && (tok[0] == '+' || tok[0] == '-')) ++i;
   std::size_t digits = 0;
   while (i < tok.size() && is_digit(tok[i])) ++i, ++digits;
   if (i < tok.size() && tok[i] == '.') {
@@ -109,13 +106,21 @@ Parsed parse_float(std::string_view tok, float& out) {
     while (i < tok.size() && is_digit(tok[i])) ++i;
     if (i == exponent) return Parsed::not_a_number;
   }
-  if (i != tok.size()) return Parsed::not_a_number;
+  return i == tok.size() ? Parsed::number : Parsed::not_a_number;
+}
 
+// A text number into a float, with the value OpenMesh's `stream >> float` gave: correctly rounded;
+// one too large for a float is non-finite (the stream failed there), one too small becomes a signed
+// zero (the stream kept strtof's zero).
+Parsed parse_float(std::string_view tok, float& out) {
+  const Parsed syntax = number_syntax(tok);
+  if (syntax != Parsed::number) return syntax;
+  const bool has_sign = tok[0] == '+' || tok[0] == '-';
   const char* first = tok.data() + (has_sign && tok[0] == '+' ? 1 : 0);  // from_chars takes no '+'
   const auto r = std::from_chars(first, tok.data() + tok.size(), out);
   if (r.ec == std::errc()) return Parsed::number;
   if (r.ec != std::errc::result_out_of_range) return Parsed::not_a_number;
-  if (magnitude(tok.substr(mantissa)) > 0) return Parsed::non_finite;
+  if (magnitude(tok.substr(has_sign ? 1 : 0)) > 0) return Parsed::non_finite;
   out = has_sign && tok[0] == '-' ? -0.0f : 0.0f;
   return Parsed::number;
 }
@@ -200,7 +205,6 @@ struct Element {
   std::string name;
   std::uint64_t count = 0;
   std::vector<Property> properties;
-  std::size_t line = 0;  // of its "element" line, for the messages
 };
 
 struct Header {
@@ -267,14 +271,13 @@ Header parse_header(std::string_view bytes, const std::string& where) {
       else bad("unknown format " + quoted(w[1]));
       have_format = true;
     } else if (key == "element") {
-      std::int64_t count;
+      std::int64_t count = 0;
       if (w.size() != 3 || !parse_integer(w[2], count))
         bad("expected 'element <name> <count>'");
       if (count < 0) bad("negative element count " + std::to_string(count));
       Element e;
       e.name = std::string(w[1]);
       e.count = static_cast<std::uint64_t>(count);
-      e.line = lines.line();
       const int index = static_cast<int>(h.elements.size());
       if (e.name == "vertex" || e.name == "face") {
         int& slot = e.name == "vertex" ? h.vertex : h.face;
@@ -359,7 +362,7 @@ public:
   std::uint64_t left() const { return bytes_.size() - pos_; }
   void skip(std::uint64_t n) { pos_ += static_cast<std::size_t>(n); }
 
-  // The value as an integer (floats truncated; they are refused where an integer is needed).
+  // The value of an integer type (the header refuses floating-point list counts and indices).
   std::int64_t integer(Type t) {
     switch (t) {
       case Type::i8: return static_cast<std::int8_t>(raw(1));
@@ -457,6 +460,9 @@ public:
 private:
   bool ascii() const { return header_.format == Format::ascii; }
   std::uint64_t left() const { return ascii() ? text_.left() : binary_.left(); }
+  // What counts are checked against: the bytes left, in ASCII one more (the last value of the file
+  // needs no separator after it).
+  std::uint64_t capacity() const { return ascii() ? text_.left() + 1 : binary_.left(); }
 
   // At least this many bytes a row: binary the scalars and list counts, ASCII 2 a value.
   std::uint64_t min_row_bytes(const Element& e) const {
@@ -468,7 +474,7 @@ private:
   void read_element(const Element& e) {
     const std::uint64_t row_bytes = min_row_bytes(e);
     if (row_bytes == 0) return;  // no properties: the rows take no bytes
-    if (e.count > left() / row_bytes) fail(where_, count_message(e, left()));
+    if (e.count > capacity() / row_bytes) fail(where_, count_message(e, left()));
     const bool is_vertex = &e == &header_.elements[header_.vertex];
     const bool is_face = header_.face >= 0 && &e == &header_.elements[header_.face];
     if ((is_vertex || is_face) && e.count > kMaxCount)  // the soup's indices are ints
@@ -481,9 +487,12 @@ private:
       return;
     }
     if (is_vertex) soup_.points.reserve(e.count);
-    if (is_face) {
+    if (is_face) {  // three corners a face, if the bytes left can hold them
+      std::uint64_t corner_bytes = 2;
+      for (const Property& p : e.properties)
+        if (p.role == Role::corners && !ascii()) corner_bytes = size_of(p.type);
       soup_.face_start.reserve(e.count);
-      soup_.face_corners.reserve(std::min<std::uint64_t>(3 * e.count, left()));
+      soup_.face_corners.reserve(std::min<std::uint64_t>(3 * e.count, capacity() / corner_bytes));
     }
     for (std::uint64_t row = 0; row < e.count; ++row) {
       float c[3] = {0, 0, 0};
@@ -550,7 +559,7 @@ private:
     const std::int64_t n = integer(e, row, p.count_type, "a list count");
     const std::uint64_t item_bytes = ascii() ? 2 : size_of(p.type);
     if (n < 0) fail(where_, e.name + " " + std::to_string(row) + ": negative list count " + std::to_string(n));
-    if (static_cast<std::uint64_t>(n) > left() / item_bytes)
+    if (static_cast<std::uint64_t>(n) > capacity() / item_bytes)
       fail(where_, e.name + " " + std::to_string(row) + ": list '" + p.name + "' declares " +
                        std::to_string(n) + " values but only " + std::to_string(left()) + " bytes follow");
     return static_cast<std::uint64_t>(n);
@@ -578,8 +587,12 @@ private:
       binary_.skip(bytes);
       return;
     }
-    // Text values that are skipped are not checked to be numbers (OpenMesh read them as words).
-    for (std::uint64_t k = 0; k < n; ++k) word(e, row);
+    // Skipped text values must be numbers (a word that is not shows that the rows are not what the
+    // header says); their range is not checked, nor whether an integer property holds an integer.
+    for (std::uint64_t k = 0; k < n; ++k) {
+      const std::string_view w = word(e, row);
+      if (number_syntax(w) == Parsed::not_a_number) bad_word(e, row, "a number", w);
+    }
   }
 
   const std::string& where_;

@@ -21,7 +21,8 @@ namespace detail {
 /// from them (io.cpp: triangulation, degenerate faces, non-manifold spots).
 struct PolygonSoup {
   std::vector<Vec3> points;        ///< in file order (coordinates rounded to float, as OpenMesh did)
-  std::vector<int> face_start;     ///< face f: face_corners[face_start[f] .. face_start[f + 1])
+  std::vector<int> face_start;     ///< face f starts at face_corners[face_start[f]] (one entry a face;
+                                   ///< it ends where the next starts, the last at the end)
   std::vector<int> face_corners;   ///< indices into points, each checked to be in range
 };
 
@@ -29,11 +30,14 @@ struct PolygonSoup {
 /// every other line skipped, material libraries never opened.
 void read_obj(std::string_view bytes, const std::string& where, PolygonSoup& out);
 
-/// OFF, ASCII: [ST][C][N][4][n]OFF headers, '#' comments; "OFF BINARY" too.
+/// OFF: [ST][C][N]OFF headers (4OFF, nOFF refused, as OpenMesh did), '#' comments, counts on the
+/// header line or the next; OpenMesh's little-endian "OFF BINARY" too. The rest of a vertex's and
+/// of a face's line (colours) is skipped, so one face a line.
 void read_off(std::string_view bytes, const std::string& where, PolygonSoup& out);
 
 /// PLY 1.0: ascii, binary_little_endian, binary_big_endian; any scalar types; other elements and
-/// properties skipped; faces from the list property vertex_indices (or vertex_index).
+/// properties (lists too) skipped; faces from the list property vertex_indices (or vertex_index).
+/// Header keywords other than format, element, property, comment, obj_info are refused.
 void read_ply(std::string_view bytes, const std::string& where, PolygonSoup& out);
 
 /// OpenMesh `.om` (versions 1.0 to 2.2) into a meshsal mesh: positions, the faces (rebuilt

@@ -5,6 +5,11 @@
 // too), triangulates polygons (fan from the first corner), drops faces that repeat a vertex, and
 // where a face cannot join the mesh without breaking manifoldness it gets its own copies of its
 // vertices, appended after the file's vertices and mapped back by `meshsal.source_vertex`.
+// Any bytes give a correct read or InputError, never a crash or hang, in time and memory bounded by
+// the input's size (docs/robustness.md): OBJ, OFF, PLY and .om are read by meshsal's own readers,
+// which check every count and index against the bytes (.om: also its halfedge connectivity, and
+// `meshsal.source_vertex`), STL by OpenMesh's. The values of the stages' properties are checked
+// by the stages that use them (meshsal/validate.h).
 // Outputs: .om keeps every persistent property; "-" is standard output (`.om`). Files are written
 // to a temporary file in the target's folder, then renamed over the target.
 #pragma once
@@ -31,7 +36,8 @@ struct ReadReport {
 
 /// Reads a mesh ("-" = stdin). Throws IOError when the file cannot be opened, InputError when its
 /// content is unusable (empty, truncated, not the format its extension names, no faces, face
-/// indices out of range, non-finite coordinates, a `.om` from a newer meshsal).
+/// indices out of range, non-finite coordinates, counts its bytes cannot hold, corrupt `.om`
+/// connectivity, a `.om` from a newer meshsal).
 void read_mesh(const std::string& path, Mesh& mesh, ReadReport* report = nullptr);
 
 /// Reads from a stream in the given format ("om", "obj", "off", "ply", "stl").
