@@ -25,6 +25,7 @@ function(meshsal_add_module name)
 endfunction()
 
 meshsal_add_module(core SOURCES src/io.cpp src/read_obj.cpp src/read_off.cpp src/read_om.cpp src/read_ply.cpp
+                                src/read_stl.cpp
                                 src/log.cpp src/properties.cpp src/validate.cpp
                                 src/geometry.cpp
                                 src/spatial.cpp)

@@ -439,3 +439,64 @@ TEST_CASE("OBJ: malformed files are refused") {
   check_refused(obj_error("v 0 0 0\nf 1 2 99999999999999999999\n"), "t.obj", "not a vertex index");
   check_refused(obj_error("v 0 0 0\nf 1 a 3\n"), "t.obj", "line 2");
 }
+
+// ---- STL (read_stl.cpp) ------------------------------------------------------------------------
+
+namespace {
+PolygonSoup stl(const std::string& bytes) {
+  PolygonSoup s;
+  meshsal::detail::read_stl(bytes, "t.stl", s);
+  return s;
+}
+std::string stl_error(const std::string& bytes) {
+  try {
+    stl(bytes);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+// A binary STL of the given triangles (corner coordinates, 9 floats each).
+std::string binary_stl(const std::vector<std::vector<float>>& triangles) {
+  std::string b(80, ' ');
+  const std::uint32_t n = static_cast<std::uint32_t>(triangles.size());
+  b.append(reinterpret_cast<const char*>(&n), 4);
+  for (const auto& t : triangles) {
+    const float normal[3] = {0, 0, 1};
+    b.append(reinterpret_cast<const char*>(normal), 12);
+    b.append(reinterpret_cast<const char*>(t.data()), 36);
+    b.append(2, '\0');
+  }
+  return b;
+}
+}  // namespace
+
+TEST_CASE("STL: binary and ASCII of the same triangles read the same, corners merged in order") {
+  // two triangles sharing an edge; -0 and +0 are one vertex (as OpenMesh merged them); a
+  // triangle with a repeated corner is dropped
+  const std::vector<std::vector<float>> tris = {
+      {0, 0, 0, 1, 0, 0, 0, 1, 0}, {1, 0, 0, 1, 1, 0, -0.f, 1, 0}, {0, 0, 0, 0, 0, 0, 1, 1, 0}};
+  const PolygonSoup b = stl(binary_stl(tris));
+  const PolygonSoup a = stl(
+      "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\n"
+      "facet normal 0 0 1\n outer loop\n  vertex 1 0 0\n  vertex 1 1 0\n  vertex -0 1 0\n endloop\nendfacet\n"
+      "facet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 0 0 0\nvertex 1 1 0\nendloop\nendfacet\nendsolid x\n");
+  CHECK(same_points(b.points, {fvec(0, 0, 0), fvec(1, 0, 0), fvec(0, 1, 0), fvec(1, 1, 0)}));
+  CHECK(faces_of(b) == std::vector<std::vector<int>>{{0, 1, 2}, {1, 3, 2}});
+  CHECK(same_points(a.points, b.points));
+  CHECK(faces_of(a) == faces_of(b));
+}
+
+TEST_CASE("STL: malformed files are refused") {
+  check_refused(stl_error("hello"), "t.stl", "not an STL file");
+  check_refused(stl_error("solid\nfacet\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nendloop\nendfacet\n"), "t.stl",
+                "a facet with 2 vertices");
+  check_refused(stl_error("solid\nfacet\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1"), "t.stl", "not a coordinate");
+  check_refused(stl_error("solid\nfacet\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\n"), "t.stl", "truncated");
+  check_refused(stl_error("solid\nfacet\nouter loop\nvertex 0 nan 0\n"), "t.stl", "non-finite");
+  check_refused(stl_error(binary_stl({{0, 0, 0, 1, 0, 0, 0, INFINITY, 0}})), "t.stl", "non-finite");
+  // a binary file whose count disagrees with its size is not binary, and not ASCII either
+  std::string b = binary_stl({{0, 0, 0, 1, 0, 0, 0, 1, 0}});
+  b[80] = '\x7f';
+  CHECK(!stl_error(b).empty());
+}

@@ -5,10 +5,7 @@
 
 #include "readers.h"
 
-#include <OpenMesh/Core/IO/IOManager.hh>
 #include <OpenMesh/Core/IO/MeshIO.hh>
-#include <OpenMesh/Core/IO/importer/ImporterT.hh>
-#include <OpenMesh/Core/Mesh/PolyMesh_ArrayKernelT.hh>
 #include <OpenMesh/Core/System/omstream.hh>
 
 #include <fcntl.h>
@@ -23,8 +20,6 @@
 #include <cstring>
 #include <fstream>
 #include <iostream>
-#include <iterator>
-#include <sstream>
 
 namespace meshsal {
 namespace {
@@ -40,83 +35,6 @@ void quiet_openmesh() {
 bool has_extension_reader(const std::string& fmt) {
   return fmt == "obj" || fmt == "off" || fmt == "ply" || fmt == "stl" || fmt == "om";
 }
-
-// A throwaway polygon mesh for OpenMesh's readers: we record the file's vertices and faces as
-// they arrive and build the triangle mesh ourselves, so that we decide what happens at degenerate
-// and non-manifold faces and keep the file's vertex order.
-using ScratchMesh = OpenMesh::PolyMesh_ArrayKernelT<>;
-
-class RecordingImporter : public OpenMesh::IO::ImporterT<ScratchMesh> {
-public:
-  explicit RecordingImporter(ScratchMesh& m) : ImporterT<ScratchMesh>(m), scratch_(m) {}
-
-  OpenMesh::VertexHandle add_vertex(const OpenMesh::Vec3f& p) override {
-    return record_vertex(Vec3(p[0], p[1], p[2]));
-  }
-  OpenMesh::VertexHandle add_vertex(const OpenMesh::Vec3d& p) override { return record_vertex(p); }
-  OpenMesh::VertexHandle add_vertex() override { return record_vertex(Vec3(0, 0, 0)); }  // PLY
-  void set_point(OpenMesh::VertexHandle vh, const OpenMesh::Vec3f& p) override {
-    if (vh.is_valid() && static_cast<std::size_t>(vh.idx()) < file_index_.size() &&
-        file_index_[vh.idx()] >= 0)
-      soup.points[file_index_[vh.idx()]] = Vec3(p[0], p[1], p[2]);
-    ImporterT<ScratchMesh>::set_point(vh, p);
-  }
-  OpenMesh::FaceHandle add_face(const VHandles& corners) override {
-    std::vector<int> f;
-    f.reserve(corners.size());
-    for (auto vh : corners) {
-      int i = -1;
-      if (vh.is_valid() && static_cast<std::size_t>(vh.idx()) < file_index_.size())
-        i = file_index_[vh.idx()];
-      if (i < 0) {
-        ++invalid_faces;
-        return scratch_.new_face();
-      }
-      f.push_back(i);
-    }
-    soup.face_start.push_back(static_cast<int>(soup.face_corners.size()));
-    soup.face_corners.insert(soup.face_corners.end(), f.begin(), f.end());
-    return scratch_.new_face();  // a valid handle for readers that attach colours to it
-  }
-
-  // Face, halfedge and edge attributes are not kept (our faces are built later): ignore them, the
-  // scratch faces have no halfedges to attach them to.
-  void add_face_texcoords(OpenMesh::FaceHandle, OpenMesh::VertexHandle,
-                          const std::vector<OpenMesh::Vec2f>&) override {}
-  void add_face_texcoords(OpenMesh::FaceHandle, OpenMesh::VertexHandle,
-                          const std::vector<OpenMesh::Vec3f>&) override {}
-  void set_face_texindex(OpenMesh::FaceHandle, int) override {}
-  void set_texcoord(OpenMesh::HalfedgeHandle, const OpenMesh::Vec2f&) override {}
-  void set_texcoord(OpenMesh::HalfedgeHandle, const OpenMesh::Vec3f&) override {}
-  void set_normal(OpenMesh::FaceHandle, const OpenMesh::Vec3f&) override {}
-  void set_normal(OpenMesh::FaceHandle, const OpenMesh::Vec3d&) override {}
-  void set_color(OpenMesh::FaceHandle, const OpenMesh::Vec3uc&) override {}
-  void set_color(OpenMesh::FaceHandle, const OpenMesh::Vec4uc&) override {}
-  void set_color(OpenMesh::FaceHandle, const OpenMesh::Vec3f&) override {}
-  void set_color(OpenMesh::FaceHandle, const OpenMesh::Vec4f&) override {}
-  void set_color(OpenMesh::EdgeHandle, const OpenMesh::Vec3uc&) override {}
-  void set_color(OpenMesh::EdgeHandle, const OpenMesh::Vec4uc&) override {}
-  void set_color(OpenMesh::EdgeHandle, const OpenMesh::Vec3f&) override {}
-  void set_color(OpenMesh::EdgeHandle, const OpenMesh::Vec4f&) override {}
-  void set_status(OpenMesh::FaceHandle, const OpenMesh::Attributes::StatusInfo&) override {}
-  void set_status(OpenMesh::HalfedgeHandle, const OpenMesh::Attributes::StatusInfo&) override {}
-  void set_status(OpenMesh::EdgeHandle, const OpenMesh::Attributes::StatusInfo&) override {}
-  void request_face_texcoords2D() override {}
-
-  detail::PolygonSoup soup;
-  std::size_t invalid_faces = 0;
-
-private:
-  OpenMesh::VertexHandle record_vertex(const Vec3& p) {
-    auto vh = scratch_.new_vertex();
-    if (static_cast<std::size_t>(vh.idx()) >= file_index_.size()) file_index_.resize(vh.idx() + 1, -1);
-    file_index_[vh.idx()] = static_cast<int>(soup.points.size());
-    soup.points.push_back(p);
-    return vh;
-  }
-  ScratchMesh& scratch_;
-  std::vector<int> file_index_;
-};
 
 std::string where(const std::string& path) { return path == "-" ? "stdin" : path; }
 
@@ -184,90 +102,21 @@ void build_triangle_mesh(const detail::PolygonSoup& rec, Mesh& mesh, ReadReport&
   mesh.property(hc) = static_cast<int>(nv);
 }
 
-// OpenMesh's text readers stop at "nan" or "inf" and then report odd things (missing faces,
-// faces out of range): name the real problem when the text has such a number.
-void check_text_numbers(const std::string& path, std::istream* in) {
-  std::string text;
-  if (in) {
-    in->clear();
-    in->seekg(0);
-    text.assign(std::istreambuf_iterator<char>(*in), std::istreambuf_iterator<char>());
-  } else {
-    std::ifstream f(path, std::ios::binary);
-    text.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
-  }
-  std::size_t line = 1, start = 0;
-  for (std::size_t i = 0; i <= text.size(); ++i) {
-    if (i < text.size() && text[i] != '\n') continue;
-    std::string l = text.substr(start, i - start);
-    std::transform(l.begin(), l.end(), l.begin(), [](unsigned char c) { return std::tolower(c); });
-    std::istringstream words(l);
-    for (std::string w; words >> w;) {
-      const std::size_t k = w[0] == '-' || w[0] == '+' ? 1 : 0;
-      if (w.compare(k, std::string::npos, "nan") == 0 || w.compare(k, std::string::npos, "inf") == 0 ||
-          w.compare(k, std::string::npos, "infinity") == 0)
-        throw InputError(where(path) + ": line " + std::to_string(line) + " has a non-finite coordinate");
-    }
-    ++line;
-    start = i + 1;
-  }
-}
-
-void read_non_om(const std::string& path, std::istream* in, const std::string& fmt, Mesh& mesh,
-                 ReadReport& rep) {
-  ScratchMesh scratch;
-  RecordingImporter rec(scratch);
-  OpenMesh::IO::Options opt;
-  bool ok = false;
-  try {
-    ok = in ? OpenMesh::IO::IOManager().read(*in, fmt, rec, opt)
-            : OpenMesh::IO::IOManager().read(path, rec, opt);
-  } catch (const std::exception& e) {
-    throw InputError(where(path) + ": not a readable ." + fmt + " file (" + e.what() + ")");
-  }
-  if (!ok || rec.invalid_faces || rec.soup.face_start.empty()) check_text_numbers(path, in);
-  if (!ok) throw InputError(where(path) + ": not a readable ." + fmt + " file");
-  if (rec.invalid_faces)
-    throw InputError(where(path) + ": " + std::to_string(rec.invalid_faces) +
-                     " face(s) refer to vertices that do not exist");
-  if (rec.soup.points.empty()) throw InputError(where(path) + ": no vertices (empty or not ." + fmt + ")");
-  build_triangle_mesh(rec.soup, mesh, rep);
-  if (mesh.n_faces() == 0) check_text_numbers(path, in);
-}
-
-// OBJ, OFF and PLY through meshsal's own readers (readers.h), then the triangle mesh.
+// OBJ, OFF, PLY and STL through meshsal's own readers (readers.h), then the triangle mesh.
 void read_soup_format(std::string_view bytes, const std::string& path, const std::string& fmt, Mesh& mesh,
                       ReadReport& rep) {
   detail::PolygonSoup soup;
   if (fmt == "obj") detail::read_obj(bytes, where(path), soup);
   else if (fmt == "off") detail::read_off(bytes, where(path), soup);
+  else if (fmt == "stl") detail::read_stl(bytes, where(path), soup);
   else detail::read_ply(bytes, where(path), soup);
   if (soup.points.empty()) throw InputError(where(path) + ": no vertices (empty or not ." + fmt + ")");
   build_triangle_mesh(soup, mesh, rep);
 }
 
-bool has_own_reader(const std::string& fmt) { return fmt == "obj" || fmt == "off" || fmt == "ply"; }
-
-// Reads from a string's bytes in place (std::istringstream would copy a file of hundreds of MB).
-class BytesBuffer : public std::streambuf {
-public:
-  explicit BytesBuffer(std::string_view bytes) {
-    char* p = const_cast<char*>(bytes.data());  // only read through the get area
-    setg(p, p, p + bytes.size());
-  }
-
-protected:
-  pos_type seekoff(off_type off, std::ios_base::seekdir dir, std::ios_base::openmode) override {
-    char* base = eback();
-    char* target = dir == std::ios_base::beg ? base + off : (dir == std::ios_base::cur ? gptr() + off : egptr() + off);
-    if (target < base || target > egptr()) return pos_type(off_type(-1));
-    setg(base, target, egptr());
-    return pos_type(target - base);
-  }
-  pos_type seekpos(pos_type pos, std::ios_base::openmode mode) override {
-    return seekoff(off_type(pos), std::ios_base::beg, mode);
-  }
-};
+bool has_own_reader(const std::string& fmt) {
+  return fmt == "obj" || fmt == "off" || fmt == "ply" || fmt == "stl";
+}
 
 void read_om_bytes(std::string_view bytes, const std::string& path, Mesh& mesh, ReadReport& rep) {
   detail::read_om(bytes, where(path), mesh);
@@ -405,11 +254,6 @@ void read_mesh(std::istream& in, const std::string& format, Mesh& mesh, ReadRepo
     read_om_bytes(slurp(in), "-", mesh, rep);
   } else if (has_own_reader(format)) {
     read_soup_format(slurp(in), "-", format, mesh, rep);
-  } else if (has_extension_reader(format)) {
-    const std::string bytes = slurp(in);
-    BytesBuffer buffer(bytes);
-    std::istream is(&buffer);
-    read_non_om("-", &is, format, mesh, rep);
   } else {
     throw InputError("unsupported input format '" + format + "'");
   }
@@ -439,13 +283,10 @@ void read_mesh(const std::string& path, Mesh& mesh, ReadReport* report) {
     f.close();
     const FileBytes bytes(path);
     read_om_bytes(bytes.view(), path, mesh, rep);
-  } else if (has_own_reader(fmt)) {
+  } else {
     f.close();
     const FileBytes bytes(path);
     read_soup_format(bytes.view(), path, fmt, mesh, rep);
-  } else {
-    f.close();
-    read_non_om(path, nullptr, fmt, mesh, rep);
   }
   finish_read(path, mesh);
   if (report) *report = rep;

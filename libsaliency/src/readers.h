@@ -40,6 +40,10 @@ void read_off(std::string_view bytes, const std::string& where, PolygonSoup& out
 /// Header keywords other than format, element, property, comment, obj_info are refused.
 void read_ply(std::string_view bytes, const std::string& where, PolygonSoup& out);
 
+/// STL, binary (when the size is exactly 84 + 50 × the triangle count) or ASCII; corners merged
+/// into vertices as OpenMesh's reader merged them, triangles with a repeated vertex dropped.
+void read_stl(std::string_view bytes, const std::string& where, PolygonSoup& out);
+
 /// OpenMesh `.om` (versions 1.0 to 2.2) into a meshsal mesh: positions, the faces (rebuilt
 /// through add_face from each face's halfedge loop, so that the connectivity is always
 /// consistent), and the custom vertex, face and mesh properties of known types. Everything is
