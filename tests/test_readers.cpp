@@ -500,3 +500,9 @@ TEST_CASE("STL: malformed files are refused") {
   b[80] = '\x7f';
   CHECK(!stl_error(b).empty());
 }
+
+TEST_CASE("OBJ and STL: text numbers round as OFF and PLY do (underflow to a signed zero)") {
+  CHECK(same_points(obj("v 1e-50 -1e-50 1.5e-45\n").points, {fvec(0.f, -0.f, 1.5e-45f)}));
+  const PolygonSoup s = stl("solid\nfacet\nouter loop\nvertex 1e-50 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\n");
+  CHECK(same_points(s.points, {fvec(0, 0, 0), fvec(1, 0, 0), fvec(0, 1, 0)}));
+}

@@ -4,10 +4,11 @@
 // line such as `mtllib ../../../../dev/zero` makes it read for ever (measured: killed after 10 s,
 // memory growing). meshsal needs only `v` and `f`; every other line (vt, vn, g, o, s, usemtl,
 // mtllib, l, p, comments) is skipped without being followed.
-//   v x y z [w | r g b]    coordinates read as float (what OpenMesh passed on), then widened
+//   v x y z [w | r g b]    coordinates read as float as OpenMesh read them (text_numbers.h)
 //   f a b c ...            each corner `i`, `i/t`, `i//n` or `i/t/n`; i from 1, or negative:
 //                          relative to the vertices read so far (-1 is the last one)
 #include "readers.h"
+#include "text_numbers.h"
 
 #include <meshsal/error.h>
 
@@ -20,25 +21,12 @@ namespace meshsal {
 namespace detail {
 namespace {
 
-bool is_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v'; }
-
 // The next whitespace-separated token of a line, advancing `pos`.
 std::string_view next_token(std::string_view line, std::size_t& pos) {
   while (pos < line.size() && is_space(line[pos])) ++pos;
   const std::size_t begin = pos;
   while (pos < line.size() && !is_space(line[pos])) ++pos;
   return line.substr(begin, pos - begin);
-}
-
-bool parse_float(std::string_view tok, float& out) {
-  if (!tok.empty() && tok[0] == '+') tok.remove_prefix(1);  // from_chars takes no '+'
-  if (tok.empty()) return false;
-  const auto r = std::from_chars(tok.data(), tok.data() + tok.size(), out);
-  if (r.ec == std::errc::result_out_of_range) {
-    out = INFINITY;  // refused as non-finite by the caller
-    return true;
-  }
-  return r.ec == std::errc() && r.ptr == tok.data() + tok.size();
 }
 
 }  // namespace
@@ -62,8 +50,10 @@ void read_obj(std::string_view bytes, const std::string& where, PolygonSoup& out
       for (float& c : x) {
         const std::string_view tok = next_token(line, pos);
         if (tok.empty()) fail("a vertex needs 3 coordinates");
-        if (!parse_float(tok, c)) fail("'" + std::string(tok.substr(0, 40)) + "' is not a number");
-        if (!std::isfinite(c)) fail("vertex " + std::to_string(out.points.size()) + " has a non-finite coordinate");
+        const Parsed r = parse_float(tok, c);
+        if (r == Parsed::not_a_number) fail(quoted(tok) + " is not a number");
+        if (r == Parsed::non_finite || !std::isfinite(c))
+          fail("vertex " + std::to_string(out.points.size()) + " has a non-finite coordinate");
       }
       out.points.emplace_back(x[0], x[1], x[2]);
     } else if (key == "f") {
@@ -74,7 +64,7 @@ void read_obj(std::string_view bytes, const std::string& where, PolygonSoup& out
         std::int64_t i = 0;
         const auto r = std::from_chars(index.data(), index.data() + index.size(), i);
         if (r.ec != std::errc() || r.ptr != index.data() + index.size() || i == 0)
-          fail("'" + std::string(tok.substr(0, 40)) + "' is not a vertex index");
+          fail(quoted(tok) + " is not a vertex index");
         i = i < 0 ? n + i : i - 1;  // negative: relative to the vertices so far
         // forward references are resolved when the whole file is read; out of range is counted
         if (i < 0 || i > INT32_MAX) i = -1;

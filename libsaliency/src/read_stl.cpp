@@ -9,6 +9,7 @@
 // floats, u16 attribute); a file is binary when its size is exactly 84 + 50 × count (OpenMesh's
 // test), else ASCII: `vertex x y z` lines, three a facet.
 #include "readers.h"
+#include "text_numbers.h"
 
 #include <meshsal/error.h>
 
@@ -73,8 +74,6 @@ void read_binary(std::string_view bytes, std::size_t count, const std::string& w
   }
 }
 
-bool is_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v'; }
-
 void read_ascii(std::string_view bytes, const std::string& where, PolygonSoup& out) {
   Corners corners(out);
   std::size_t pos = 0, line = 1, triangle = 0;
@@ -95,14 +94,11 @@ void read_ascii(std::string_view bytes, const std::string& where, PolygonSoup& o
     if (t == "vertex") {
       if (n == 3) fail("a facet with more than 3 vertices");
       for (int k = 0; k < 3; ++k) {
-        std::string_view v = token();
-        if (!v.empty() && v[0] == '+') v.remove_prefix(1);
+        const std::string_view v = token();
         float x = 0;
-        const auto r = std::from_chars(v.data(), v.data() + v.size(), x);
-        if (r.ec == std::errc::result_out_of_range) x = INFINITY;
-        else if (v.empty() || r.ec != std::errc() || r.ptr != v.data() + v.size())
-          fail("'" + std::string(v.substr(0, 40)) + "' is not a coordinate");
-        c[n][k] = x;
+        const Parsed r = parse_float(v, x);
+        if (r == Parsed::not_a_number) fail(quoted(v) + " is not a coordinate");
+        c[n][k] = r == Parsed::non_finite ? INFINITY : x;
       }
       check_finite(c[n], triangle, where);
       ++n;
