@@ -5,7 +5,7 @@
 #
 #   fuzz_obj fuzz_off fuzz_ply fuzz_stl fuzz_om   bytes -> read_mesh(istream, format)
 #   fuzz_om_stages                                 .om bytes -> read_mesh, then
-#                                                  validate_stage_inputs for segment/saliency/smooth
+#                                                  validate_stage_inputs for each stage that reads one
 #
 # The library modules the targets link get -fsanitize=fuzzer-no-link (coverage feedback), the
 # targets -fsanitize=fuzzer (libFuzzer's main). Sanitizers come from MESHSAL_SANITIZE, as for any

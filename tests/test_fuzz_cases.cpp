@@ -12,10 +12,7 @@
 #include <meshsal/error.h>
 #include <meshsal/io.h>
 #include <meshsal/log.h>
-#if __has_include(<meshsal/validate.h>)
 #include <meshsal/validate.h>
-#define MESHSAL_HAVE_VALIDATE 1
-#endif
 
 #include <dirent.h>
 #include <signal.h>
@@ -96,16 +93,14 @@ double env_number(const char* name, double fallback) {
         continue;
       }
       fuzz::check_mesh(mesh);  // aborts, naming the fault, on a mesh the stages cannot trust
-#ifdef MESHSAL_HAVE_VALIDATE
       if (format == "om") {
-        for (const char* stage : {"segment", "saliency", "smooth"}) {
+        for (const char* stage : {"segment", "saliency", "smooth", "fusion", "prior"}) {
           try {
             validate_stage_inputs(mesh, stage);
           } catch (const InputError&) {
           }
         }
       }
-#endif
     }
   } catch (const Error& e) {
     std::fprintf(stderr, "%s: meshsal::Error that is not an InputError: %s\n", path.c_str(), e.what());

@@ -47,7 +47,7 @@ void check_points(const Mesh& mesh, const std::string& path) {
   }
 }
 
-// Builds the triangle mesh from recorded polygons.
+// Builds the triangle mesh from the file's polygons (a reader's PolygonSoup).
 void build_triangle_mesh(const detail::PolygonSoup& rec, Mesh& mesh, ReadReport& rep) {
   const std::size_t nv = rec.points.size();
   rep.file_vertices = nv;
