@@ -342,3 +342,36 @@ TEST_CASE("each stage refuses properties edited into nonsense, naming them") {
   }
   CHECK_THROWS_AS(validate_stage_inputs(m, "nonsense"), OptionError);
 }
+
+TEST_CASE("an .om of format 1.x (faces as corner lists) reads, polygons as fans") {
+  // OpenMesh 9 writes only 2.2: these files are made here, chunk by chunk, as 1.0 laid them out
+  auto u16 = [](std::string& b, unsigned v) { b.push_back(char(v & 0xff)), b.push_back(char(v >> 8)); };
+  auto u32 = [](std::string& b, std::uint32_t v) { b.append(reinterpret_cast<const char*>(&v), 4); };
+  auto file = [&](char kind, const std::vector<float>& xyz, const std::vector<std::vector<std::uint32_t>>& faces) {
+    std::string b = "OM";
+    b.push_back(kind);
+    b.push_back(char(1 << 5));  // version 1.0
+    u32(b, static_cast<std::uint32_t>(xyz.size() / 3));
+    u32(b, static_cast<std::uint32_t>(faces.size()));
+    u32(b, 0);
+    u16(b, (1u << 10) | (2u << 11));  // vertex positions: float, 3D, 32 bits
+    b.append(reinterpret_cast<const char*>(xyz.data()), xyz.size() * 4);
+    u16(b, (2u << 2) | (7u << 5) | (2u << 14));  // face topology, 32-bit indices
+    for (const auto& f : faces) {
+      if (kind == 'P') u16(b, static_cast<unsigned>(f.size()));
+      for (std::uint32_t v : f) u32(b, v);
+    }
+    u16(b, 7u << 2);  // end of file
+    return b;
+  };
+  const std::vector<float> tet = {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1};
+  const Mesh t = read_bytes(file('T', tet, {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}}));
+  CHECK(t.n_vertices() == 4);
+  CHECK(t.n_faces() == 4);
+  CHECK(t.point(Mesh::VertexHandle(3)) == Vec3(0, 0, 1));
+  for (auto v : t.vertices()) CHECK(!t.is_boundary(v));
+  const Mesh p = read_bytes(file('P', {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0}, {{0, 1, 2, 3}}));
+  CHECK(p.n_faces() == 2);
+  refuses(file('T', tet, {{0, 2, 7}}), "refers to vertex 7");
+  refuses(file('T', tet, {{0, 2, 2}}), "does not fit a manifold triangle mesh");
+}
