@@ -96,9 +96,9 @@ int main(int argc, char** argv) {
 
   for (const std::string fmt : {"om", "ply", "off", "obj", "stl"}) {
     const std::string path = tmp + "/bench_io." + fmt;
-    OpenMesh::IO::Options wopt = fmt == "om" ? OpenMesh::IO::Options::Binary
-                                 : fmt == "ply" || fmt == "stl" ? OpenMesh::IO::Options::Binary
-                                                                : OpenMesh::IO::Options::Default;
+    // .om as the stages write it; PLY and STL binary, OFF and OBJ text
+    const OpenMesh::IO::Options wopt = fmt == "ply" || fmt == "stl" ? OpenMesh::IO::Options::Binary
+                                                                    : OpenMesh::IO::Options::Default;
     if (fmt == "om") {
       write_mesh(m, path);
     } else if (!OpenMesh::IO::write_mesh(m, path, wopt)) {

@@ -55,22 +55,17 @@ PolygonSoup ply(const std::string& bytes) {
 }
 
 // The message of the InputError that reading throws ("" if it reads).
-std::string off_error(const std::string& bytes) {
+template <class Read>
+std::string error_of(Read read, const std::string& bytes) {
   try {
-    off(bytes);
+    read(bytes);
   } catch (const InputError& e) {
     return e.what();
   }
   return "";
 }
-std::string ply_error(const std::string& bytes) {
-  try {
-    ply(bytes);
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
+std::string off_error(const std::string& bytes) { return error_of(off, bytes); }
+std::string ply_error(const std::string& bytes) { return error_of(ply, bytes); }
 
 // A refusal: one line, naming the file first, saying what is wrong.
 void check_refused(const std::string& message, const std::string& file, const std::string& says) {
@@ -407,14 +402,7 @@ PolygonSoup obj(const std::string& bytes) {
   read_obj(bytes, "t.obj", s);
   return s;
 }
-std::string obj_error(const std::string& bytes) {
-  try {
-    obj(bytes);
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
+std::string obj_error(const std::string& bytes) { return error_of(obj, bytes); }
 }  // namespace
 
 TEST_CASE("OBJ: corner forms, negative and forward indices, other lines skipped") {
@@ -448,14 +436,7 @@ PolygonSoup stl(const std::string& bytes) {
   meshsal::detail::read_stl(bytes, "t.stl", s);
   return s;
 }
-std::string stl_error(const std::string& bytes) {
-  try {
-    stl(bytes);
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
+std::string stl_error(const std::string& bytes) { return error_of(stl, bytes); }
 // A binary STL of the given triangles (corner coordinates, 9 floats each).
 std::string binary_stl(const std::vector<std::vector<float>>& triangles) {
   std::string b(80, ' ');

@@ -315,22 +315,15 @@ RawCues raw_cues(const Mesh& mesh, const FusionOptions& o) {
     patch[i] = mesh.property(hp, v);
     n_patches = std::max(n_patches, patch[i] + 1);
     in_patch += active[i] && patch[i] >= 0;
-    const std::size_t len = mesh.property(hz, v).size();
-    if (active[i] && dim == 0) dim = len;
-    if (active[i] && len != dim)
-      throw InputError("fusion: meshsal.zernike has descriptors of different lengths (" + std::to_string(dim) +
-                       " and " + std::to_string(len) + ")");
+    // descriptors of one length and finite, maps finite: validate_stage_inputs
+    if (active[i] && dim == 0) dim = mesh.property(hz, v).size();
   }
   if (n_patches == 0) throw InputError("fusion: meshsal.patch holds no patch");
   rc.vertex_steps = smoothing_iterations(double(in_patch) / double(n_patches), 1.0);
   std::vector<float> z(nv * dim, 0.0f);
   for (std::size_t i = 0; i < nv; ++i) {
     const auto& zi = mesh.property(hz, Mesh::VertexHandle(static_cast<int>(i)));
-    if (zi.size() != dim) continue;
-    for (std::size_t k = 0; k < dim; ++k) {
-      if (!std::isfinite(zi[k])) throw InputError("fusion: meshsal.zernike holds a non-finite value");
-      z[i * dim + k] = zi[k];
-    }
+    std::copy(zi.begin(), zi.begin() + static_cast<std::ptrdiff_t>(dim), z.begin() + static_cast<std::ptrdiff_t>(i * dim));
   }
   const std::vector<double> area = corner_areas(mesh);
   const auto ring2 = patch_rings(mesh, patch, n_patches, rc.ring1);
@@ -359,8 +352,6 @@ RawCues raw_cues(const Mesh& mesh, const FusionOptions& o) {
   for (std::size_t i = 0; i < nv; ++i) {
     const Mesh::VertexHandle v(static_cast<int>(i));
     const double s = mesh.property(hs, v), f = mesh.property(hf, v);
-    if (active[i] && (!std::isfinite(s) || !std::isfinite(f)))
-      throw InputError("fusion: meshsal.saliency or meshsal.saliency_foreground holds a non-finite value");
     cue[0][i] = absH[i];
     cue[1][i] = std::log(absH[i] + eps);
     cue[2][i] = s;

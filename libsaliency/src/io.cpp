@@ -114,9 +114,6 @@ void read_soup_format(std::string_view bytes, const std::string& path, const std
   build_triangle_mesh(soup, mesh, rep);
 }
 
-bool has_own_reader(const std::string& fmt) {
-  return fmt == "obj" || fmt == "off" || fmt == "ply" || fmt == "stl";
-}
 
 void read_om_bytes(std::string_view bytes, const std::string& path, Mesh& mesh, ReadReport& rep) {
   detail::read_om(bytes, where(path), mesh);
@@ -246,19 +243,23 @@ std::string format_of(const std::string& path) {
   return ext;
 }
 
+namespace {
+// A file's bytes in a format with a reader (has_extension_reader), then the checks every read ends with.
+void read_bytes(std::string_view bytes, const std::string& path, const std::string& fmt, Mesh& mesh,
+                ReadReport* report) {
+  ReadReport rep;
+  rep.format = fmt;
+  if (fmt == "om") read_om_bytes(bytes, path, mesh, rep);
+  else read_soup_format(bytes, path, fmt, mesh, rep);
+  finish_read(path, mesh);
+  if (report) *report = rep;
+}
+}  // namespace
+
 void read_mesh(std::istream& in, const std::string& format, Mesh& mesh, ReadReport* report) {
   quiet_openmesh();
-  ReadReport rep;
-  rep.format = format;
-  if (format == "om") {
-    read_om_bytes(slurp(in), "-", mesh, rep);
-  } else if (has_own_reader(format)) {
-    read_soup_format(slurp(in), "-", format, mesh, rep);
-  } else {
-    throw InputError("unsupported input format '" + format + "'");
-  }
-  finish_read("-", mesh);
-  if (report) *report = rep;
+  if (!has_extension_reader(format)) throw InputError("unsupported input format '" + format + "'");
+  read_bytes(slurp(in), "-", format, mesh, report);
 }
 
 void read_mesh(const std::string& path, Mesh& mesh, ReadReport* report) {
@@ -274,22 +275,9 @@ void read_mesh(const std::string& path, Mesh& mesh, ReadReport* report) {
   if (!has_extension_reader(fmt))
     throw InputError(path + ": unsupported input format '" + (fmt.empty() ? "(none)" : "." + fmt) +
                      "' (expected .obj, .off, .ply, .stl or .om)");
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw IOError(path + ": cannot open (" + std::strerror(errno) + ")");
-  if (f.peek() == std::ifstream::traits_type::eof()) throw InputError(path + ": empty file");
-  ReadReport rep;
-  rep.format = fmt;
-  if (fmt == "om") {
-    f.close();
-    const FileBytes bytes(path);
-    read_om_bytes(bytes.view(), path, mesh, rep);
-  } else {
-    f.close();
-    const FileBytes bytes(path);
-    read_soup_format(bytes.view(), path, fmt, mesh, rep);
-  }
-  finish_read(path, mesh);
-  if (report) *report = rep;
+  const FileBytes bytes(path);
+  if (bytes.view().empty()) throw InputError(path + ": empty file");
+  read_bytes(bytes.view(), path, fmt, mesh, report);
 }
 
 void keep_all_properties(Mesh& mesh) {

@@ -365,34 +365,21 @@ bool fixed_block(const CustomBlock& b, std::size_t n, std::vector<T>& out) {
   return true;
 }
 
-template <class T>
-bool vector_block(const CustomBlock& b, std::size_t n, std::vector<std::vector<T>>& out) {
+// n values that each store a count (Len) and that many Elem (OpenMesh's std::vector<Elem> and
+// std::string), filling the block exactly; false when a count reaches past it.
+template <class Len, class Elem, class Value>
+bool counted_block(const CustomBlock& b, std::size_t n, std::vector<Value>& out) {
   out.resize(n);
   std::size_t pos = 0;
-  for (auto& v : out) {
-    if (b.data.size() - pos < 4) return false;
-    std::uint32_t len;
-    std::memcpy(&len, b.data.data() + pos, 4);
-    pos += 4;
-    if (len > (b.data.size() - pos) / sizeof(T)) return false;
+  for (Value& v : out) {
+    if (b.data.size() - pos < sizeof(Len)) return false;
+    Len len;
+    std::memcpy(&len, b.data.data() + pos, sizeof(Len));
+    pos += sizeof(Len);
+    if (len > (b.data.size() - pos) / sizeof(Elem)) return false;
     v.resize(len);
-    if (len) std::memcpy(v.data(), b.data.data() + pos, len * sizeof(T));
-    pos += len * sizeof(T);
-  }
-  return pos == b.data.size();
-}
-
-bool string_block(const CustomBlock& b, std::size_t n, std::vector<std::string>& out) {
-  out.resize(n);
-  std::size_t pos = 0;
-  for (auto& s : out) {
-    if (b.data.size() - pos < 2) return false;
-    std::uint16_t len;
-    std::memcpy(&len, b.data.data() + pos, 2);
-    pos += 2;
-    if (len > b.data.size() - pos) return false;
-    s.assign(b.data.data() + pos, len);
-    pos += len;
+    if (len) std::memcpy(&v[0], b.data.data() + pos, len * sizeof(Elem));
+    pos += len * sizeof(Elem);
   }
   return pos == b.data.size();
 }
@@ -434,10 +421,10 @@ void restore_custom(const OmContent& om, const std::string& where, bool faces_ke
     else if (b.type == "uint32_t") { std::vector<std::uint32_t> v; restore(v, fixed_block(b, n, v)); }
     else if (b.type == "float") { std::vector<float> v; restore(v, fixed_block(b, n, v)); }
     else if (b.type == "double") { std::vector<double> v; restore(v, fixed_block(b, n, v)); }
-    else if (b.type == "std::string") { std::vector<std::string> v; restore(v, string_block(b, n, v)); }
-    else if (b.type == "std::vector<float>") { std::vector<std::vector<float>> v; restore(v, vector_block(b, n, v)); }
-    else if (b.type == "std::vector<double>") { std::vector<std::vector<double>> v; restore(v, vector_block(b, n, v)); }
-    else if (b.type == "std::vector<int32_t>") { std::vector<std::vector<std::int32_t>> v; restore(v, vector_block(b, n, v)); }
+    else if (b.type == "std::string") { std::vector<std::string> v; restore(v, counted_block<std::uint16_t, char>(b, n, v)); }
+    else if (b.type == "std::vector<float>") { std::vector<std::vector<float>> v; restore(v, counted_block<std::uint32_t, float>(b, n, v)); }
+    else if (b.type == "std::vector<double>") { std::vector<std::vector<double>> v; restore(v, counted_block<std::uint32_t, double>(b, n, v)); }
+    else if (b.type == "std::vector<int32_t>") { std::vector<std::vector<std::int32_t>> v; restore(v, counted_block<std::uint32_t, std::int32_t>(b, n, v)); }
     if (!ok)
       throw InputError(where + ": unreadable .om file: " + entity_word(b.entity) + " property '" + b.name +
                        "' (" + b.type + ") does not match its " + std::to_string(b.data.size()) +

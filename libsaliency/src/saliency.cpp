@@ -331,11 +331,11 @@ PatchSetup patch_setup(const Mesh& mesh, const SaliencyOptions& o, SaliencyResul
   if (n == 0) throw InputError("saliency: no vertex belongs to a patch (meshsal.patch is negative everywhere)");
   r.patches = static_cast<std::size_t>(n);
 
-  // Patch descriptors (means in double, summed in vertex order) and each patch's segment.
+  // Patch descriptors (means in double, summed in vertex order) and each patch's segment. The
+  // descriptors, ids and the nesting of patches in segments are checked (validate_stage_inputs).
   std::size_t& dim = out.dim;
   for (auto v : mesh.vertices())
     if (vertex_patch[v.idx()] >= 0) { dim = mesh.property(hz, v).size(); break; }
-  if (dim == 0) throw InputError("saliency: meshsal.zernike is empty (run meshsal-describe first)");
   std::vector<double>& z = out.descriptors;
   z.assign(static_cast<std::size_t>(n) * dim, 0.0);
   std::vector<int> count(static_cast<std::size_t>(n), 0), patch_segment(static_cast<std::size_t>(n), -1);
@@ -346,21 +346,9 @@ PatchSetup patch_setup(const Mesh& mesh, const SaliencyOptions& o, SaliencyResul
     if (id < 0) continue;
     const int p = dense[v.idx()] = rank_of(r.patch_ids, id);
     const std::vector<float>& d = mesh.property(hz, v);
-    if (d.size() != dim)
-      throw InputError("saliency: vertex " + std::to_string(v.idx()) + " has a descriptor of length " +
-                       std::to_string(d.size()) + ", others " + std::to_string(dim));
-    for (std::size_t k = 0; k < dim; ++k) {
-      if (!std::isfinite(d[k])) throw InputError("saliency: vertex " + std::to_string(v.idx()) + " has a non-finite descriptor");
-      z[p * dim + k] += d[k];
-    }
+    for (std::size_t k = 0; k < dim; ++k) z[p * dim + k] += d[k];
     ++count[p];
-    const int s = vertex_segment[v.idx()];
-    if (s < 0) throw InputError("saliency: vertex " + std::to_string(v.idx()) + " has a patch but no segment");
-    if (patch_segment[p] < 0) patch_segment[p] = s;
-    if (patch_segment[p] != s)
-      throw InputError("saliency: patch " + std::to_string(id) + " spans segments " +
-                       std::to_string(patch_segment[p]) + " and " + std::to_string(s) +
-                       " (every patch must lie inside one segment)");
+    patch_segment[p] = vertex_segment[v.idx()];
   }
   for (int p = 0; p < n; ++p)
     for (std::size_t k = 0; k < dim; ++k) z[p * dim + k] /= count[p];

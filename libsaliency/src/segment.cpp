@@ -44,7 +44,7 @@ const char* method_name(SegmentMethod m) {
   return "auto";
 }
 
-// Row-major n × dim copy of the descriptors; InputError unless every vertex has the same length.
+// Row-major n × dim copy of the descriptors (validate_descriptors has checked them).
 std::vector<float> descriptor_matrix(const Mesh& mesh, int& dim) {
   const auto h = props::require(mesh, props::zernike, "segment");
   dim = mesh.n_vertices() ? static_cast<int>(mesh.property(h, Mesh::VertexHandle(0)).size()) : 0;
@@ -52,9 +52,6 @@ std::vector<float> descriptor_matrix(const Mesh& mesh, int& dim) {
   std::vector<float> z(mesh.n_vertices() * static_cast<std::size_t>(dim));
   for (auto v : mesh.vertices()) {
     const std::vector<float>& d = mesh.property(h, v);
-    if (static_cast<int>(d.size()) != dim)
-      throw InputError("segment: meshsal.zernike of vertex " + std::to_string(v.idx()) + " has " +
-                       std::to_string(d.size()) + " values, vertex 0 has " + std::to_string(dim));
     std::copy(d.begin(), d.end(), z.begin() + static_cast<std::ptrdiff_t>(v.idx()) * dim);
   }
   return z;

@@ -169,9 +169,7 @@ SmoothResult smooth(Mesh& mesh, const SmoothOptions& o) {
   std::vector<int> patch_ids;
   std::size_t in_patch = 0;
   for (auto v : mesh.vertices()) {
-    s[v.idx()] = mesh.property(hf, v);
-    if (!std::isfinite(s[v.idx()]))
-      throw InputError("smooth: meshsal.saliency_foreground is not finite at vertex " + std::to_string(v.idx()));
+    s[v.idx()] = mesh.property(hf, v);  // finite (validate_stage_inputs)
     const int id = mesh.property(hp, v);
     if (id >= 0) patch_ids.push_back(id), ++in_patch;
   }
