@@ -119,29 +119,46 @@ ScaleCues scale_cues(const std::vector<float>& z, std::size_t d, const std::vect
   double total = 0;
   for (double a : pa) total += a;
   if (!(total > 0)) total = 1;
-  // squared distances between patch means, a row at a time (one thread a row: the same sums for
-  // any thread count); h is the median over the pairs (i, j > i) of every k-th row i (all rows
-  // up to 1 000 patches)
+  // squared distances between patch means, as products of blocks of kBlock rows with all rows
+  // (the blocks are fixed, so every entry's sum is the same for any thread count); h is the median
+  // over the pairs (i, j > i) of every k-th row i (all rows up to 1 000 patches)
   const Eigen::VectorXd sq = Z.rowwise().squaredNorm();
   const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(np);
-  auto row_d2 = [&](std::ptrdiff_t i, Eigen::VectorXd& out) {
-    out.noalias() = Z * Z.row(i).transpose();
-    for (std::ptrdiff_t j = 0; j < n; ++j) out[j] = std::max(0.0, sq[i] + sq[j] - 2.0 * out[j]);
+  constexpr std::ptrdiff_t kBlock = 64;
+  // column r of `out` (n × rows.size()): the squared distances of patch rows[r] to every patch
+  auto block_d2 = [&](const Eigen::MatrixXd& rows_z, const std::ptrdiff_t* rows, Eigen::MatrixXd& out) {
+    out.noalias() = Z * rows_z.transpose();
+    for (Eigen::Index r = 0; r < out.cols(); ++r) {
+      const double si = sq[rows[r]];
+      double* col = out.col(r).data();
+      for (std::ptrdiff_t j = 0; j < n; ++j) col[j] = std::max(0.0, si + sq[j] - 2.0 * col[j]);
+    }
+  };
+  auto gather = [&](const std::ptrdiff_t* rows, std::ptrdiff_t n_take, Eigen::MatrixXd& rows_z) {
+    rows_z.resize(n_take, Z.cols());
+    for (std::ptrdiff_t r = 0; r < n_take; ++r) rows_z.row(r) = Z.row(rows[r]);
   };
   const std::ptrdiff_t stride = std::max<std::ptrdiff_t>(1, (n + 999) / 1000);
-  std::vector<std::ptrdiff_t> rows;
+  std::vector<std::ptrdiff_t> rows, all(static_cast<std::size_t>(n));
   for (std::ptrdiff_t i = 0; i < n; i += stride) rows.push_back(i);
+  for (std::ptrdiff_t i = 0; i < n; ++i) all[static_cast<std::size_t>(i)] = i;
+  const std::ptrdiff_t n_rows = static_cast<std::ptrdiff_t>(rows.size());
   std::vector<std::size_t> first(rows.size() + 1, 0);
   for (std::size_t r = 0; r < rows.size(); ++r) first[r + 1] = first[r] + static_cast<std::size_t>(n - rows[r] - 1);
   std::vector<double> upper(first.back());
 #pragma omp parallel
   {
-    Eigen::VectorXd d2(n);
+    Eigen::MatrixXd rows_z, d2;
 #pragma omp for schedule(static)
-    for (std::ptrdiff_t r = 0; r < static_cast<std::ptrdiff_t>(rows.size()); ++r) {
-      const std::ptrdiff_t i = rows[static_cast<std::size_t>(r)];
-      row_d2(i, d2);
-      std::copy(d2.data() + i + 1, d2.data() + n, upper.begin() + static_cast<std::ptrdiff_t>(first[static_cast<std::size_t>(r)]));
+    for (std::ptrdiff_t b = 0; b < (n_rows + kBlock - 1) / kBlock; ++b) {
+      const std::ptrdiff_t r0 = b * kBlock, nb_rows = std::min(kBlock, n_rows - r0);
+      gather(rows.data() + r0, nb_rows, rows_z);
+      block_d2(rows_z, rows.data() + r0, d2);
+      for (std::ptrdiff_t r = 0; r < nb_rows; ++r) {
+        const std::ptrdiff_t i = rows[static_cast<std::size_t>(r0 + r)];
+        std::copy(d2.col(r).data() + i + 1, d2.col(r).data() + n,
+                  upper.begin() + static_cast<std::ptrdiff_t>(first[static_cast<std::size_t>(r0 + r)]));
+      }
     }
   }
   double h = 1.0;
@@ -153,20 +170,26 @@ ScaleCues scale_cues(const std::vector<float>& z, std::size_t d, const std::vect
   c.rarity.assign(np, 0.0), c.global.assign(np, 0.0), c.local.assign(np, 0.0);
 #pragma omp parallel
   {
-    Eigen::VectorXd d2(n);
+    Eigen::MatrixXd rows_z, d2;
+    Eigen::VectorXd m(static_cast<Eigen::Index>(d));
 #pragma omp for schedule(static)
-    for (std::ptrdiff_t i = 0; i < n; ++i) {
-      row_d2(i, d2);
-      double dens = 0, con = 0;
-      contrast_row(n, d2.data(), pa.data(), 1.0 / h, &dens, &con);
-      c.rarity[static_cast<std::size_t>(i)] = -std::log(dens / total + 1e-300);
-      c.global[static_cast<std::size_t>(i)] = con / total;
-      const auto& nb = ring2[static_cast<std::size_t>(i)];
-      if (!nb.empty()) {
-        Eigen::VectorXd m = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(d));
-        for (int j : nb) m += Z.row(j).transpose();
-        m /= static_cast<double>(nb.size());
-        c.local[static_cast<std::size_t>(i)] = (Z.row(i).transpose() - m).norm();
+    for (std::ptrdiff_t b = 0; b < (n + kBlock - 1) / kBlock; ++b) {
+      const std::ptrdiff_t i0 = b * kBlock, nb_rows = std::min(kBlock, n - i0);
+      gather(all.data() + i0, nb_rows, rows_z);
+      block_d2(rows_z, all.data() + i0, d2);
+      for (std::ptrdiff_t r = 0; r < nb_rows; ++r) {
+        const std::ptrdiff_t i = i0 + r;
+        double dens = 0, con = 0;
+        contrast_row(n, d2.col(r).data(), pa.data(), 1.0 / h, &dens, &con);
+        c.rarity[static_cast<std::size_t>(i)] = -std::log(dens / total + 1e-300);
+        c.global[static_cast<std::size_t>(i)] = con / total;
+        const auto& nb = ring2[static_cast<std::size_t>(i)];
+        if (!nb.empty()) {
+          m.setZero();
+          for (int j : nb) m += Z.row(j).transpose();
+          m /= static_cast<double>(nb.size());
+          c.local[static_cast<std::size_t>(i)] = (Z.row(i).transpose() - m).norm();
+        }
       }
     }
   }
