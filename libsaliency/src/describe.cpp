@@ -259,58 +259,82 @@ void moments_product(int rows, int cols, const double* __restrict w, const doubl
   }
 }
 
-// Per-thread scratch: stamps (the grid cell being processed) mark gathered vertices and faces.
-struct Workspace {
-  std::vector<int> vstamp, fstamp, local;
-  std::vector<float> best_abs, height;
-  std::vector<double> height_d, acc;
-  Eigen::VectorXd z;
-  Workspace(std::size_t nv, std::size_t nf, int cells, int moments)
-      : vstamp(nv, -1), fstamp(nf, -1), local(nv), best_abs(cells + 1), height(cells + 1), height_d(cells),
-        acc(2 * moments), z(2 * moments) {}
-};
-
-}  // namespace
-
-std::vector<float> zernike_descriptors(const Mesh& mesh, const DescribeOptions& opt,
-                                       double* radius_used, const std::vector<unsigned char>* only) {
-  check_options(opt);
-  if (mesh.n_faces() == 0) throw InputError("describe: the mesh has no faces");
-  const std::size_t nv = mesh.n_vertices(), nf = mesh.n_faces();
-  if (only && only->size() != nv) throw OptionError("describe: the vertex selection has the wrong length");
+// The run's radius R in mesh units: `radius` times the mesh scale, or `absolute_radius`; halved
+// for RadiusReading::Side (the square's half side). Throws InputError when the mesh has no extent.
+double radius_of(const Mesh& mesh, const DescribeOptions& opt) {
   const double scale = mesh_scale(mesh);
   double r = opt.absolute_radius > 0 ? opt.absolute_radius : opt.radius * scale;
   if (opt.reading == RadiusReading::Side) r *= 0.5;  // the square's half side
   if (!(r > 0) || !std::isfinite(r))
     throw InputError("describe: the mesh has no extent (all vertices coincide)");
-  if (radius_used) *radius_used = r;
+  return r;
+}
 
-  const ZernikeBasis basis = zernike_basis(opt.grid, opt.order);
-  const int nc = basis.n_cells(), nm = basis.n_moments(), G = opt.grid;
-  // real parts of the weights in rows 0..nm-1, imaginary parts below: moments = weights · heights
-  Eigen::MatrixXd weights(2 * nm, nc);
+// The grid's tables, the same for every vertex: the moments' weights (real parts in rows
+// 0..nm-1, imaginary parts below: moments = weights · heights, column-major for
+// moments_product); the disk's cells row by row (row j uses columns row_first[j]..row_last[j],
+// numbered from row_cell[j]: cells are numbered row-major, as in the basis; row G is an empty
+// sentinel); and cell_lut, row j column i at j (G + 1) + i: its disk cell, or -1.
+struct Tables {
+  int G = 0, nc = 0, nm = 0;
+  Eigen::MatrixXd weights;
+  std::vector<int> row_first, row_last, row_cell, cell_lut;
+};
+
+Tables make_tables(int grid, int order) {
+  const ZernikeBasis basis = zernike_basis(grid, order);
+  Tables t;
+  const int nc = basis.n_cells(), nm = basis.n_moments(), G = grid;
+  t.G = G, t.nc = nc, t.nm = nm;
+  t.weights.resize(2 * nm, nc);
   for (int m = 0; m < nm; ++m)
     for (int c = 0; c < nc; ++c) {
-      weights(m, c) = basis.weight[static_cast<std::size_t>(m) * nc + c].real();
-      weights(nm + m, c) = basis.weight[static_cast<std::size_t>(m) * nc + c].imag();
+      t.weights(m, c) = basis.weight[static_cast<std::size_t>(m) * nc + c].real();
+      t.weights(nm + m, c) = basis.weight[static_cast<std::size_t>(m) * nc + c].imag();
     }
-  // the disk's cells row by row: row j uses columns row_first[j]..row_last[j], numbered from
-  // row_cell[j] (cells are numbered row-major, as in the basis)
-  std::vector<int> row_first(G + 1, G), row_last(G + 1, -1), row_cell(G + 1, 0);  // row G: empty
+  t.row_first.assign(G + 1, G), t.row_last.assign(G + 1, -1), t.row_cell.assign(G + 1, 0);
   for (int c = nc - 1; c >= 0; --c) {
     const int j = basis.cell_index[c] / G, i = basis.cell_index[c] % G;
-    row_first[j] = std::min(row_first[j], i), row_last[j] = std::max(row_last[j], i);
-    row_cell[j] = c;
+    t.row_first[j] = std::min(t.row_first[j], i), t.row_last[j] = std::max(t.row_last[j], i);
+    t.row_cell[j] = c;
   }
-
-  std::vector<int> cell_lut(static_cast<std::size_t>(G + 1) * (G + 1), -1);  // (j, i) -> disk cell
+  t.cell_lut.assign(static_cast<std::size_t>(G + 1) * (G + 1), -1);
   for (int c = 0; c < nc; ++c)
-    cell_lut[static_cast<std::size_t>(basis.cell_index[c] / G) * (G + 1) + basis.cell_index[c] % G] = c;
+    t.cell_lut[static_cast<std::size_t>(basis.cell_index[c] / G) * (G + 1) + basis.cell_index[c] % G] = c;
+  return t;
+}
 
-  std::vector<Vec3> pts(nv);
-  for (auto v : mesh.vertices()) pts[v.idx()] = mesh.point(v);
-  const std::vector<int> tris = triangle_indices(mesh);
-  std::vector<int> vf_start(nv + 1, 0), vf;
+// The faces (mesh numbering, ascending) with an edge longer than R: with include_large_faces,
+// they are gathered from a BVH and tested by their distance to the vertex.
+std::vector<int> large_faces(const std::vector<Vec3>& pts, const std::vector<int>& tris, double r) {
+  std::vector<int> large;
+  const double r2 = r * r;
+  for (std::size_t f = 0; f < tris.size() / 3; ++f) {
+    const Vec3 &a = pts[tris[3 * f]], &b = pts[tris[3 * f + 1]], &c = pts[tris[3 * f + 2]];
+    if ((a - b).sqrnorm() > r2 || (b - c).sqrnorm() > r2 || (c - a).sqrnorm() > r2)
+      large.push_back(static_cast<int>(f));
+  }
+  return large;
+}
+
+// The mesh renumbered in the point grid's order, for the gathering, which walks vertices and
+// faces by neighbourhood, to read memory in order: vertex k is order[k]; faces are numbered in the
+// order they are first met from their vertices (faces without a vertex last). Each vertex keeps
+// its faces in the same order, so the gathering yields the same local arrays, in the same order,
+// as with the mesh's numbering. The same numbers for any thread count.
+struct GridMesh {
+  std::vector<int> rank;             // mesh vertex -> its number here
+  std::vector<int> face_rank;        // mesh face -> its number here
+  std::vector<Vec3> pts;             // the vertices' positions
+  std::vector<int> tris;             // 3 vertices a face
+  std::vector<int> vf_start, vf;     // vertex k's faces: vf[vf_start[k] .. vf_start[k + 1])
+  std::vector<unsigned char> large;  // 1 for the faces of large_faces
+};
+
+GridMesh grid_mesh(const std::vector<Vec3>& pts, const std::vector<int>& tris, const std::vector<int>& order,
+                   const std::vector<int>& large) {
+  const std::size_t nv = pts.size(), nf = tris.size() / 3;
+  std::vector<int> vf_start(nv + 1, 0), vf;  // the mesh's vertex -> faces lists, faces ascending
   for (std::size_t f = 0; f < nf; ++f)
     for (int k = 0; k < 3; ++k) ++vf_start[tris[3 * f + k] + 1];
   for (std::size_t i = 0; i < nv; ++i) vf_start[i + 1] += vf_start[i];
@@ -320,367 +344,496 @@ std::vector<float> zernike_descriptors(const Mesh& mesh, const DescribeOptions& 
     for (std::size_t f = 0; f < nf; ++f)
       for (int k = 0; k < 3; ++k) vf[fill[tris[3 * f + k]]++] = static_cast<int>(f);
   }
-  std::vector<int> large;
-  if (opt.include_large_faces) {
-    const double r2 = r * r;
-    for (std::size_t f = 0; f < nf; ++f) {
-      const Vec3 &a = pts[tris[3 * f]], &b = pts[tris[3 * f + 1]], &c = pts[tris[3 * f + 2]];
-      if ((a - b).sqrnorm() > r2 || (b - c).sqrnorm() > r2 || (c - a).sqrnorm() > r2)
-        large.push_back(static_cast<int>(f));
-    }
+  GridMesh g;
+  g.rank.resize(nv), g.face_rank.assign(nf, -1), g.tris.resize(3 * nf), g.vf_start.assign(nv + 1, 0);
+  g.vf.resize(vf.size()), g.pts.resize(nv);
+  std::vector<int>&rank = g.rank, &face_rank = g.face_rank;
+  // In parallel: a face is first met from its corner of least rank, in that vertex's list, so
+  // it is numbered after the faces that vertex meets first, and after all faces of the vertices
+  // before it: the numbers of the sequential walk.
+  const std::ptrdiff_t n_v = static_cast<std::ptrdiff_t>(nv), n_f = static_cast<std::ptrdiff_t>(nf);
+  std::vector<int> first(nf), start(nv + 1, 0);
+  auto met_before = [&](int u, int j) {  // face vf[j] is in u's list before j (a repeated corner)
+    for (int i = vf_start[u]; i < j; ++i)
+      if (vf[i] == vf[j]) return true;
+    return false;
+  };
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t k = 0; k < n_v; ++k) rank[order[k]] = static_cast<int>(k), g.pts[k] = pts[order[k]];
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t f = 0; f < n_f; ++f)
+    first[f] = std::min({rank[tris[3 * f]], rank[tris[3 * f + 1]], rank[tris[3 * f + 2]]});
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t k = 0; k < n_v; ++k) {
+    const int u = order[k];
+    int own = 0;
+    for (int j = vf_start[u]; j < vf_start[u + 1]; ++j) own += first[vf[j]] == k && !met_before(u, j);
+    start[k + 1] = own;
+    g.vf_start[k + 1] = vf_start[u + 1] - vf_start[u];
   }
-  const detail::TriangleBVH bvh(pts, tris, large);
-  const detail::PointGrid grid(pts, 0.25 * r);
-  const std::vector<Vec3> normals = vertex_normals(mesh);
-
-  std::vector<float> out(nv * static_cast<std::size_t>(nm));
-  const double inv_r = 1.0 / r;
-  const float s = 2.0f / G;
-  const double no_hit = opt.no_hit_height;
-  const std::vector<int>& order = grid.order();
-  Progress progress("describe", nv);
-
-  // The gathering below walks vertices and faces by neighbourhood: renumber them in grid order
-  // (vertex k is order[k]; faces in the order they are first met from their vertices) so that it
-  // reads memory in order. Each vertex keeps its faces in the same order, so the local arrays are
-  // the same, in the same order, as with the mesh's numbering.
-  std::vector<int> rank(nv), face_rank(nf, -1), g_tris(3 * nf), g_vf_start(nv + 1, 0), g_vf(vf.size());
-  std::vector<Vec3> g_pts(nv);
-  {
-    // In parallel: a face is first met from its corner of least rank, in that vertex's list, so
-    // it is numbered after the faces that vertex meets first, and after all faces of the vertices
-    // before it: the numbers of the sequential walk.
-    const std::ptrdiff_t n_v = static_cast<std::ptrdiff_t>(nv), n_f = static_cast<std::ptrdiff_t>(nf);
-    std::vector<int> first(nf), start(nv + 1, 0);
-    auto met_before = [&](int u, int j) {  // face vf[j] is in u's list before j (a repeated corner)
-      for (int i = vf_start[u]; i < j; ++i)
-        if (vf[i] == vf[j]) return true;
-      return false;
-    };
+  for (std::size_t k = 0; k < nv; ++k) start[k + 1] += start[k], g.vf_start[k + 1] += g.vf_start[k];
 #pragma omp parallel for schedule(static)
-    for (std::ptrdiff_t k = 0; k < n_v; ++k) rank[order[k]] = static_cast<int>(k), g_pts[k] = pts[order[k]];
+  for (std::ptrdiff_t k = 0; k < n_v; ++k) {
+    const int u = order[k];
+    int next = start[k];
+    for (int j = vf_start[u]; j < vf_start[u + 1]; ++j)
+      if (first[vf[j]] == k && face_rank[vf[j]] < 0) face_rank[vf[j]] = next++;
+  }
+  int next = start[nv];
+  for (std::size_t f = 0; f < nf; ++f)  // faces without a vertex cannot be met; keep them apart
+    if (face_rank[f] < 0) face_rank[f] = next++;
 #pragma omp parallel for schedule(static)
-    for (std::ptrdiff_t f = 0; f < n_f; ++f)
-      first[f] = std::min({rank[tris[3 * f]], rank[tris[3 * f + 1]], rank[tris[3 * f + 2]]});
+  for (std::ptrdiff_t f = 0; f < n_f; ++f)
+    for (int a = 0; a < 3; ++a) g.tris[3 * face_rank[f] + a] = rank[tris[3 * f + a]];
 #pragma omp parallel for schedule(static)
-    for (std::ptrdiff_t k = 0; k < n_v; ++k) {
-      const int u = order[k];
-      int own = 0;
-      for (int j = vf_start[u]; j < vf_start[u + 1]; ++j) own += first[vf[j]] == k && !met_before(u, j);
-      start[k + 1] = own;
-      g_vf_start[k + 1] = vf_start[u + 1] - vf_start[u];
-    }
-    for (std::size_t k = 0; k < nv; ++k) start[k + 1] += start[k], g_vf_start[k + 1] += g_vf_start[k];
-#pragma omp parallel for schedule(static)
-    for (std::ptrdiff_t k = 0; k < n_v; ++k) {
-      const int u = order[k];
-      int next = start[k];
-      for (int j = vf_start[u]; j < vf_start[u + 1]; ++j)
-        if (first[vf[j]] == k && face_rank[vf[j]] < 0) face_rank[vf[j]] = next++;
-    }
-    int next = start[nv];
-    for (std::size_t f = 0; f < nf; ++f)  // faces without a vertex cannot be met; keep them apart
-      if (face_rank[f] < 0) face_rank[f] = next++;
-#pragma omp parallel for schedule(static)
-    for (std::ptrdiff_t f = 0; f < n_f; ++f)
-      for (int a = 0; a < 3; ++a) g_tris[3 * face_rank[f] + a] = rank[tris[3 * f + a]];
-#pragma omp parallel for schedule(static)
-    for (std::ptrdiff_t k = 0; k < n_v; ++k) {
-      const int u = order[k];
-      for (int j = vf_start[u]; j < vf_start[u + 1]; ++j) g_vf[g_vf_start[k] + (j - vf_start[u])] = face_rank[vf[j]];
-    }
-    std::vector<int>().swap(vf), std::vector<int>().swap(vf_start);
+  for (std::ptrdiff_t k = 0; k < n_v; ++k) {
+    const int u = order[k];
+    for (int j = vf_start[u]; j < vf_start[u + 1]; ++j) g.vf[g.vf_start[k] + (j - vf_start[u])] = face_rank[vf[j]];
   }
   // Large faces are gathered from the BVH only, and tested by their distance to the vertex. Found
   // through a nearby vertex they would land among the small faces, whose test is "a corner within
-  // R", and which faces a vertex sees would depend on how the (axis-aligned) grouping below
+  // R", and which faces a vertex sees would depend on how the (axis-aligned) grouping by grid cell
   // cut the mesh: on the bundled bunny 6 % of the descriptors changed under a rotation.
-  std::vector<unsigned char> g_large(nf, 0);
-  for (int f : large) g_large[face_rank[f]] = 1;
+  g.large.assign(nf, 0);
+  for (int f : large) g.large[face_rank[f]] = 1;
+  return g;
+}
 
-  // Vertices are processed by grid cell (side R/4): the members of a cell share one gathering of
-  // the vertices within R + (cell radius) and of their faces, kept in compact local arrays in
-  // units of R, so that each member only tests, projects and rasterises local data.
-  const std::size_t n_cells = grid.n_cells();
+// What every vertex reads, shared by the threads and not changed by them.
+struct Shared {
+  const Mesh& mesh;
+  const std::vector<Vec3>& pts;      // by mesh vertex
+  const std::vector<int>& tris;      // by mesh face
+  const std::vector<Vec3>& normals;  // by mesh vertex (zero: no usable normal)
+  const detail::PointGrid& grid;     // cells of side R/4; its order() is GridMesh's
+  const detail::TriangleBVH& bvh;    // the large faces, mesh numbering
+  const GridMesh& g;
+  const Tables& tab;
+  double r, inv_r;
+  float s;        // a cell's side in units of R
+  double no_hit;  // the height of a cell whose line meets no face, in units of R
+};
+
+// Per-thread scratch and one grid cell's neighbourhood. Vertices are processed by grid cell (side
+// R/4): its members share one gathering (gather), then each member in turn gets its frame, its
+// heights and its moments, each step reading what the one before wrote. Stamps (the grid cell
+// being processed) mark the gathered vertices and faces. Every result depends only on the grid
+// cell and the member, not on what the workspace did before: any thread count gives the same bits.
+class Workspace {
+ public:
+  Workspace(const Shared& sh, std::size_t nv, std::size_t nf)
+      : sh_(sh), vstamp_(nv, -1), fstamp_(nf, -1), local_(nv), best_abs_(sh.tab.nc + 1), height_(sh.tab.nc + 1),
+        height_d_(sh.tab.nc), acc_(2 * sh.tab.nm), z_(2 * sh.tab.nm) {}
+
+  // Grid cell cell_id's members are GridMesh vertices begin..end-1. Gathers the vertices within
+  // R + (the cell's radius) of the cell's centre (the first n_near local vertices: only these can
+  // be within R of a member) and their small faces, as 3 local vertex ids each, in the order of
+  // the vertices' face lists; then, with include_large_faces, the large faces within that reach
+  // (local faces first_large.. , their corners appended to the local vertices); and the local
+  // vertices' positions relative to the centre in units of R (float). Sizes the per-member scratch.
+  void gather(std::ptrdiff_t cell_id, int begin, int end);
+
+  // Member m's frame (projection onto the grid in cell units, heights in units of R, see Frame):
+  // the normal is the vertex's, or for an isolated or zero-area vertex the nearby surface's; the
+  // x axis from tangent_axis. False when there is no normal at all (the member's descriptor is
+  // that of an empty neighbourhood).
+  bool frame(int m, Frame& fr);
+
+  // Member m's height grid (best_abs_, height_ over the disk's cells; best_abs_ infinite for a cell
+  // whose line meets no candidate face): the nearest hit along each cell centre's line, of two
+  // equally near the one above, independent of face order. Without a frame, every cell is empty.
+  void heights(int m, const Frame* fr);
+
+  // The height grid (empty cells at no_hit) to the descriptor: the moduli of the nm moments.
+  void moments(float* dst);
+
+ private:
+  void nearby_normal(const Vec3& c, const Frame& fr, Vec3& n, Vec3& fallback);
+  // Does local large face f (>= first_large_) pass within R of the point c?
+  bool large_within_r(std::size_t f, const Vec3& c) const {
+    const int* t = &sh_.tris[3 * large_local_[f - first_large_]];
+    return detail::point_triangle_distance2(c, sh_.pts[t[0]], sh_.pts[t[1]], sh_.pts[t[2]]) <= sh_.r * sh_.r;
+  }
+  std::size_t select(std::size_t& n_small);
+  std::size_t one_cell_faces(std::size_t n_small, std::size_t n_cover);
+  void rasterise(const Vec3& c, std::size_t n_multi);
+
+  const Shared& sh_;
+  std::vector<int> vstamp_, fstamp_, local_;  // by GridMesh vertex (face): stamp, local id
+  // the neighbourhood
+  Vec3 centre_;
+  std::size_t n_near_ = 0, nl_ = 0, nlf_ = 0, first_large_ = 0;
+  std::vector<int> local_vertices_, local_faces_;  // GridMesh ids; faces as 3 local ids each
+  std::vector<int> large_local_;                   // the large faces' mesh ids (local first_large_..)
+  std::vector<float> lx_, ly_, lz_;
+  std::vector<int> corner_id_[3];                  // the small faces' corners, corner by corner
+  // a member's scratch
+  std::vector<unsigned char> inball_;
+  std::vector<float> pu_, pv_, ph_;
+  std::vector<std::uint32_t> code_, face_flag_;
+  std::vector<int> covering_, multi_, single_cell_, hit_list_;
+  std::vector<float> single_t_;                    // the heights the one-cell faces give
+  std::vector<float> best_abs_, height_;           // the height grid, plus a scratch cell nc
+  std::vector<double> height_d_, acc_;
+  Eigen::VectorXd z_;
+};
+
+void Workspace::gather(std::ptrdiff_t cell_id, int begin, int end) {
+  const GridMesh& g = sh_.g;
+  const int stamp = static_cast<int>(cell_id);
+  Vec3 lo = g.pts[begin], hi = lo;
+  for (int k = begin; k < end; ++k) lo.minimize(g.pts[k]), hi.maximize(g.pts[k]);
+  centre_ = 0.5 * (lo + hi);
+  const double reach = sh_.r + 0.5 * (hi - lo).norm();
+  local_vertices_.clear();
+  local_faces_.clear();
+  large_local_.clear();
+  auto local_of = [&](int u) {
+    if (vstamp_[u] != stamp) {
+      vstamp_[u] = stamp;
+      local_[u] = static_cast<int>(local_vertices_.size());
+      local_vertices_.push_back(u);
+    }
+    return local_[u];
+  };
+  sh_.grid.for_each_within(centre_, reach, [&](int u) { local_of(g.rank[u]); });
+  const std::size_t n_near = local_vertices_.size();
+  {  // their faces (in raw arrays sized for the most there can be: this loop is hot)
+    const int* vf_start = g.vf_start.data();
+    const int* vf = g.vf.data();
+    const int* tris = g.tris.data();
+    std::size_t most = 0;
+    for (std::size_t k = 0; k < n_near; ++k)
+      most += static_cast<std::size_t>(vf_start[local_vertices_[k] + 1] - vf_start[local_vertices_[k]]);
+    local_vertices_.resize(n_near + 3 * most);
+    local_faces_.resize(3 * most);
+    int* __restrict lv = local_vertices_.data();
+    int* __restrict lf = local_faces_.data();
+    int* __restrict vstamp = vstamp_.data();
+    int* __restrict fstamp = fstamp_.data();
+    int* __restrict local = local_.data();
+    const unsigned char* __restrict large_face = g.large.data();
+    int n_lv = static_cast<int>(n_near);
+    std::size_t n_lf = 0;
+    for (std::size_t k = 0; k < n_near; ++k) {
+      const int u = lv[k];
+      for (int j = vf_start[u]; j < vf_start[u + 1]; ++j) {
+        const int f = vf[j];
+        if (fstamp[f] == stamp || large_face[f]) continue;
+        fstamp[f] = stamp;
+        for (int a = 0; a < 3; ++a) {
+          const int w = tris[3 * f + a];
+          if (vstamp[w] != stamp) vstamp[w] = stamp, local[w] = n_lv, lv[n_lv++] = w;
+          lf[n_lf++] = local[w];
+        }
+      }
+    }
+    local_vertices_.resize(static_cast<std::size_t>(n_lv));
+    local_faces_.resize(n_lf);
+  }
+  if (!sh_.bvh.empty())
+    sh_.bvh.for_each_within(centre_, reach, [&](int f) {
+      const int gf = g.face_rank[f];
+      if (fstamp_[gf] == stamp) return;
+      fstamp_[gf] = stamp;
+      large_local_.push_back(f);
+      for (int a = 0; a < 3; ++a) local_faces_.push_back(local_of(g.tris[3 * gf + a]));
+    });
+  const std::size_t nl = local_vertices_.size(), nlf = local_faces_.size() / 3;
+  const std::size_t first_large = nlf - large_local_.size();
+  n_near_ = n_near, nl_ = nl, nlf_ = nlf, first_large_ = first_large;
+  lx_.resize(nl), ly_.resize(nl), lz_.resize(nl), inball_.resize(nl);
+  for (std::size_t k = 0; k < nl; ++k) {
+    const Vec3 d = (g.pts[local_vertices_[k]] - centre_) * sh_.inv_r;
+    lx_[k] = static_cast<float>(d[0]), ly_[k] = static_cast<float>(d[1]), lz_[k] = static_cast<float>(d[2]);
+  }
+  covering_.resize(nlf), multi_.resize(nlf), single_cell_.resize(nlf), hit_list_.resize(nlf);
+  // the small faces' corner ids, corner by corner, for select_faces
+  for (auto& a : corner_id_) a.resize(first_large);
+  face_flag_.resize(first_large);
+  for (std::size_t f = 0; f < first_large; ++f)
+    for (int a = 0; a < 3; ++a) corner_id_[a][f] = local_faces_[3 * f + a];
+  single_t_.resize(nlf);
+  pu_.resize(nl), pv_.resize(nl), ph_.resize(nl), code_.resize(nl);
+}
+
+// n: the area-weighted normal of the candidate faces (those a member at c would test: a corner of
+// a small face within R, or a large face passing within R), or left zero when that is zero.
+// fallback: the tangential part of the direction to the candidates' lowest-indexed corner (mesh
+// numbering), when there is one: it turns with the mesh (a fixed world axis would not, and the
+// grid's cells would fall elsewhere on a rotated copy).
+void Workspace::nearby_normal(const Vec3& c, const Frame& fr, Vec3& n, Vec3& fallback) {
+  const std::size_t nl = nl_, nlf = nlf_, first_large = first_large_;
+  const float cx = fr.cx, cy = fr.cy, cz = fr.cz;
+  const float* lx = lx_.data();
+  const float* ly = ly_.data();
+  const float* lz = lz_.data();
+  unsigned char* inball = inball_.data();
+#pragma omp simd
+  for (std::size_t k = 0; k < nl; ++k) {
+    const float dx = lx[k] - cx, dy = ly[k] - cy, dz = lz[k] - cz;
+    inball[k] = dx * dx + dy * dy + dz * dz <= 1.0f;
+  }
+  for (std::size_t k = n_near_; k < nl; ++k) inball[k] = 0;  // beyond the reach: never
+  const std::vector<int>& order = sh_.grid.order();
+  int fallback_vertex = std::numeric_limits<int>::max();
+  Vec3 sum(0, 0, 0);
+  for (std::size_t f = 0; f < nlf; ++f) {
+    const int* t = &local_faces_[3 * f];
+    if (f >= first_large ? large_within_r(f, c) : (inball[t[0]] | inball[t[1]] | inball[t[2]]) != 0) {
+      const Vec3 p0(lx[t[0]], ly[t[0]], lz[t[0]]), p1(lx[t[1]], ly[t[1]], lz[t[1]]), p2(lx[t[2]], ly[t[2]], lz[t[2]]);
+      sum += OpenMesh::cross(p1 - p0, p2 - p0);
+      for (int a = 0; a < 3; ++a)  // the candidates' lowest-indexed corner sets the axis
+        fallback_vertex = std::min(fallback_vertex, order[local_vertices_[static_cast<std::size_t>(t[a])]]);
+    }
+  }
+  if (sum.norm() > 0) n = sum.normalized();
+  if (n.sqrnorm() > 0 && fallback_vertex != std::numeric_limits<int>::max()) {
+    Vec3 d = sh_.pts[fallback_vertex] - c;
+    d -= OpenMesh::dot(d, n) * n;
+    if (d.norm() > 1e-12 * (sh_.pts[fallback_vertex] - c).norm() && d.norm() > 0) fallback = d.normalized();
+  }
+}
+
+bool Workspace::frame(int m, Frame& fr) {
+  const int vi = sh_.grid.order()[m];
+  const Vec3 c = sh_.g.pts[m];
+  const Vec3 cl = (c - centre_) * sh_.inv_r;
+  fr.cx = static_cast<float>(cl[0]), fr.cy = static_cast<float>(cl[1]), fr.cz = static_cast<float>(cl[2]);
+  fr.G = sh_.tab.G;
+  Vec3 n = sh_.normals[vi];
+  Vec3 fallback(0, 0, 0);
+  if (n.sqrnorm() == 0) nearby_normal(c, fr, n, fallback);  // isolated or zero-area fan
+  if (!(n.sqrnorm() > 0)) return false;
+  const Vec3 xa = tangent_axis(sh_.mesh, Mesh::VertexHandle(vi), n, fallback), ya = OpenMesh::cross(n, xa);
+  // projections in cell units (cell i's centre at u = i) and heights in units of R
+  const float s = sh_.s;
+  fr.xs0 = float(xa[0] / s), fr.xs1 = float(xa[1] / s), fr.xs2 = float(xa[2] / s);
+  fr.ys0 = float(ya[0] / s), fr.ys1 = float(ya[1] / s), fr.ys2 = float(ya[2] / s);
+  fr.ns0 = float(n[0]), fr.ns1 = float(n[1]), fr.ns2 = float(n[2]);
+  const float u0 = 1.0f / s - 0.5f;
+  fr.u_off = u0 - (fr.cx * fr.xs0 + fr.cy * fr.xs1 + fr.cz * fr.xs2);
+  fr.v_off = u0 - (fr.cx * fr.ys0 + fr.cy * fr.ys1 + fr.cz * fr.ys2);
+  return true;
+}
+
+// The covering faces, local ids in covering_[0..n_cover): first (0..n_small) the small faces
+// whose projected bounding box contains a cell centre, with a corner within R (select_faces, in
+// face order), then every large face. Gathered without a branch a face.
+std::size_t Workspace::select(std::size_t& n_small) {
+  const std::size_t first_large = first_large_, nlf = nlf_;
+  select_faces(first_large, corner_id_[0].data(), corner_id_[1].data(), corner_id_[2].data(), code_.data(),
+               face_flag_.data());
+  int* __restrict cov = covering_.data();
+  const std::uint32_t* __restrict flag = face_flag_.data();
+  std::size_t n_cover = 0, f = 0;
+  for (; f < first_large; ++f) {  // without a branch a face
+    cov[n_cover] = static_cast<int>(f);
+    n_cover += flag[f];
+  }
+  n_small = n_cover;
+  for (f = first_large; f < nlf; ++f) cov[n_cover++] = static_cast<int>(f);
+  return n_cover;
+}
+
+// Most covering faces (all but a few at a million vertices) cover one cell centre: they are tested
+// together, vectorised (test_one_cell_faces), and their hits update the height grid in face
+// order. Returns n_multi, the faces left for rasterise in multi_[0..n_multi): the small faces that
+// cover more than one cell centre, in order, then the large ones.
+std::size_t Workspace::one_cell_faces(std::size_t n_small, std::size_t n_cover) {
+  const Tables& tab = sh_.tab;
+  const int nc = tab.nc;
+  const float tol = 1e-6f;  // in cell units: scale independent
+  float* __restrict best_abs = best_abs_.data();
+  float* __restrict height = height_.data();
+  int* __restrict scell = single_cell_.data();
+  float* __restrict st = single_t_.data();
+  std::uint32_t* __restrict smulti = face_flag_.data();  // the flags are used up: reused
+  test_one_cell_faces(n_small, covering_.data(), corner_id_[0].data(), corner_id_[1].data(), corner_id_[2].data(),
+                      code_.data(), pu_.data(), pv_.data(), ph_.data(), tab.cell_lut.data(), tab.G, nc, tol, scell,
+                      st, smulti);
+  // the hits (about half): updating the scratch cell for the others would chain every
+  // iteration to the last through memory
+  int* __restrict hits = hit_list_.data();
+  std::size_t n_hit = 0;
+  for (std::size_t k = 0; k < n_small; ++k) {
+    hits[n_hit] = static_cast<int>(k);
+    n_hit += scell[k] != nc;
+  }
+  for (std::size_t e = 0; e < n_hit; ++e) {
+    const int k = hits[e], cell = scell[k];
+    const float t_hit = st[k], abs_t = std::abs(t_hit);
+    const float b = best_abs[cell], h = height[cell];
+    const bool better = (abs_t < b) | ((abs_t == b) & (t_hit > h));
+    best_abs[cell] = better ? abs_t : b;
+    height[cell] = better ? t_hit : h;
+  }
+  int* __restrict mul = multi_.data();
+  std::size_t n_multi = 0;
+  for (std::size_t k = 0; k < n_small; ++k) {
+    mul[n_multi] = covering_[k];
+    n_multi += smulti[k];
+  }
+  for (std::size_t k = n_small; k < n_cover; ++k) mul[n_multi++] = covering_[k];
+  return n_multi;
+}
+
+// The faces multi_[0..n_multi) rasterised one by one into the height grid: each cell whose centre
+// lies in the face's projected bounding box and whose line meets the face (a large face: only
+// when it passes within R of the member at c). The arithmetic of test_one_cell_faces.
+void Workspace::rasterise(const Vec3& c, std::size_t n_multi) {
+  const Tables& tab = sh_.tab;
+  const int nc = tab.nc;
+  const std::size_t first_large = first_large_;
+  const int* row_first = tab.row_first.data();
+  const int* row_last = tab.row_last.data();
+  const int* row_cell = tab.row_cell.data();
+  const float* pu = pu_.data();
+  const float* pv = pv_.data();
+  const float* ph = ph_.data();
+  float* __restrict best_abs = best_abs_.data();
+  float* __restrict height = height_.data();
+  const float tol = 1e-6f;  // in cell units: scale independent
+  // the cell's line meets the face at height t: nearest hit wins; of two equally near, the
+  // one above (independent of face order). Branch-free: `use` is false for no cell.
+  auto update = [&](int cell, bool use, float w0, float w1, float h0, float h1, float h2) {
+    const float w2 = 1.0f - w0 - w1;
+    const float t_hit = w0 * h0 + w1 * h1 + w2 * h2;
+    const float abs_t = std::abs(t_hit);
+    const float b = best_abs[cell], h = height[cell];
+    const bool inside = !((w0 < -tol) | (w1 < -tol) | (w2 < -tol));
+    const bool better = use & inside & ((abs_t < b) | ((abs_t == b) & (t_hit > h)));
+    best_abs[cell] = better ? abs_t : b;
+    height[cell] = better ? t_hit : h;
+  };
+  const std::uint32_t* __restrict cd = code_.data();
+  // the cells whose centre lies in a face's projected bounding box, from its corners' codes
+  auto face_cells = [&](const int* t, int& i0, int& i1, int& j0, int& j1) {
+    const std::uint32_t c0 = cd[t[0]], c1 = cd[t[1]], c2 = cd[t[2]];
+    i0 = std::min({corner_lo(c0, 0), corner_lo(c1, 0), corner_lo(c2, 0)});
+    i1 = std::max({corner_hi(c0, 0), corner_hi(c1, 0), corner_hi(c2, 0)});
+    j0 = std::min({corner_lo(c0, 9), corner_lo(c1, 9), corner_lo(c2, 9)});
+    j1 = std::max({corner_hi(c0, 9), corner_hi(c1, 9), corner_hi(c2, 9)});
+  };
+  for (std::size_t k = 0; k < n_multi; ++k) {
+    const std::size_t f = static_cast<std::size_t>(multi_[k]);
+    const int* t = &local_faces_[3 * f];
+    int i0, i1, j0, j1;
+    face_cells(t, i0, i1, j0, j1);
+    if (f >= first_large && (i0 > i1 || j0 > j1 || !large_within_r(f, c))) continue;
+    const float x0 = pu[t[0]], x1 = pu[t[1]], x2 = pu[t[2]];
+    const float y0 = pv[t[0]], y1 = pv[t[1]], y2 = pv[t[2]];
+    const float area2 = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0);
+    if (!(std::abs(area2) > 1e-10f)) continue;  // seen edge-on: no line crosses it
+    const float h0 = ph[t[0]], h1 = ph[t[1]], h2 = ph[t[2]];
+    // barycentric coordinates are affine in the cell centre: step them along each row
+    const float inv_area2 = 1.0f / area2;
+    const float dw0 = (y1 - y2) * inv_area2, dw1 = (y2 - y0) * inv_area2;
+    auto row_start = [&](int j, int ilo, float& w0, float& w1) {
+      const float qy = static_cast<float>(j), qx = static_cast<float>(ilo);
+      w0 = ((x1 - qx) * (y2 - qy) - (x2 - qx) * (y1 - qy)) * inv_area2;
+      w1 = ((x2 - qx) * (y0 - qy) - (x0 - qx) * (y2 - qy)) * inv_area2;
+    };
+    if (i1 - i0 <= 1 && j1 - j0 <= 1) {  // at most 2 x 2 cells: no branch
+      for (int dj = 0; dj < 2; ++dj) {
+        const int j = j0 + dj;  // row G is an empty sentinel
+        const int ilo = std::max(i0, row_first[j]), ihi = std::min(i1, row_last[j]);
+        const bool row = j <= j1;
+        float w0, w1;
+        row_start(j, ilo, w0, w1);
+        const bool use_a = row & (ilo <= ihi), use_b = row & (ilo + 1 <= ihi);
+        const int cell_a = use_a ? row_cell[j] + (ilo - row_first[j]) : nc;
+        const int cell_b = use_b ? cell_a + 1 : nc;  // cell nc: scratch
+        update(cell_a, use_a, w0, w1, h0, h1, h2);
+        update(cell_b, use_b, w0 + dw0, w1 + dw1, h0, h1, h2);
+      }
+      continue;
+    }
+    for (int j = j0; j <= j1; ++j) {
+      const int ilo = std::max(i0, row_first[j]), ihi = std::min(i1, row_last[j]);
+      if (ilo > ihi) continue;
+      float w0, w1;
+      row_start(j, ilo, w0, w1);
+      int cell = row_cell[j] + (ilo - row_first[j]);
+      for (int i = ilo; i <= ihi; ++i, ++cell, w0 += dw0, w1 += dw1) update(cell, true, w0, w1, h0, h1, h2);
+    }
+  }
+}
+
+void Workspace::heights(int m, const Frame* fr) {
+  std::fill(best_abs_.begin(), best_abs_.end(), std::numeric_limits<float>::infinity());
+  if (!fr) return;
+  // first pass, vectorised, over the local vertices (about half as many as faces): the
+  // projection (u, v) and height h of each, and a code for the face tests
+  project_vertices(nl_, n_near_, lx_.data(), ly_.data(), lz_.data(), *fr, pu_.data(), pv_.data(), ph_.data(),
+                   code_.data());
+  std::size_t n_small = 0;
+  const std::size_t n_cover = select(n_small);
+  const std::size_t n_multi = one_cell_faces(n_small, n_cover);
+  rasterise(sh_.g.pts[m], n_multi);
+}
+
+void Workspace::moments(float* dst) {
+  const int nc = sh_.tab.nc, nm = sh_.tab.nm;
+  for (int cell = 0; cell < nc; ++cell)
+    height_d_[cell] = best_abs_[cell] == std::numeric_limits<float>::infinity() ? sh_.no_hit
+                                                                                : static_cast<double>(height_[cell]);
+  moments_product(2 * nm, nc, sh_.tab.weights.data(), height_d_.data(), acc_.data(), z_.data());
+  for (int m = 0; m < nm; ++m) dst[m] = static_cast<float>(std::hypot(z_[m], z_[nm + m]));
+}
+
+// Does grid cell begin..end-1 (GridMesh vertices) have a member the selection wants?
+bool any_wanted(const std::vector<unsigned char>& only, const std::vector<int>& order, int begin, int end) {
+  for (int k = begin; k < end; ++k)
+    if (only[static_cast<std::size_t>(order[k])]) return true;
+  return false;
+}
+
+}  // namespace
+
+std::vector<float> zernike_descriptors(const Mesh& mesh, const DescribeOptions& opt,
+                                       double* radius_used, const std::vector<unsigned char>* only) {
+  check_options(opt);
+  if (mesh.n_faces() == 0) throw InputError("describe: the mesh has no faces");
+  const std::size_t nv = mesh.n_vertices(), nf = mesh.n_faces();
+  if (only && only->size() != nv) throw OptionError("describe: the vertex selection has the wrong length");
+  const double r = radius_of(mesh, opt);
+  if (radius_used) *radius_used = r;
+
+  const Tables tab = make_tables(opt.grid, opt.order);
+  std::vector<Vec3> pts(nv);
+  for (auto v : mesh.vertices()) pts[v.idx()] = mesh.point(v);
+  const std::vector<int> tris = triangle_indices(mesh);
+  const std::vector<int> large = opt.include_large_faces ? large_faces(pts, tris, r) : std::vector<int>();
+  const detail::TriangleBVH bvh(pts, tris, large);
+  const detail::PointGrid grid(pts, 0.25 * r);
+  const std::vector<Vec3> normals = vertex_normals(mesh);
+  const std::vector<int>& order = grid.order();
+  const GridMesh g = grid_mesh(pts, tris, order, large);
+  const Shared sh{mesh, pts, tris, normals, grid, bvh, g, tab, r, 1.0 / r, 2.0f / opt.grid, opt.no_hit_height};
+
+  const int nm = tab.nm;
+  std::vector<float> out(nv * static_cast<std::size_t>(nm));
+  Progress progress("describe", nv);
+  const std::ptrdiff_t n_cells = static_cast<std::ptrdiff_t>(grid.n_cells());
+  // by grid cell (see Workspace), each vertex writing its own row only
 #pragma omp parallel
   {
-    Workspace ws(nv, nf, nc, nm);
-    std::vector<int> local_vertices, local_faces;  // global ids; faces as 3 local ids each
-    std::vector<int> large_local;                  // faces from the large-face BVH
-    std::vector<float> lx, ly, lz;
-    std::vector<unsigned char> inball;
-    std::vector<float> pu, pv, ph;
-    std::vector<std::uint32_t> code;
-    std::vector<int> covering, multi, single_cell, hit_list;
-    std::vector<float> single_t;     // the heights the one-cell faces give
-    std::vector<int> corner_id[3];   // the small faces' corners, corner by corner
-    std::vector<std::uint32_t> face_flag;
+    Workspace ws(sh, nv, nf);
 #pragma omp for schedule(dynamic, 16)
-    for (std::ptrdiff_t cell_id = 0; cell_id < static_cast<std::ptrdiff_t>(n_cells); ++cell_id) {
+    for (std::ptrdiff_t cell_id = 0; cell_id < n_cells; ++cell_id) {
       const int begin = grid.cell_begin(cell_id), end = grid.cell_begin(cell_id + 1);
       if (begin == end) continue;
-      if (only) {  // a cell without a wanted member gathers nothing
-        bool any = false;
-        for (int k = begin; k < end && !any; ++k) any = (*only)[static_cast<std::size_t>(order[k])] != 0;
-        if (!any) {
-          progress.advance(static_cast<std::size_t>(end - begin));
-          continue;
+      if (!only || any_wanted(*only, order, begin, end)) {  // else the cell gathers nothing
+        ws.gather(cell_id, begin, end);
+        for (int m = begin; m < end; ++m) {
+          const int vi = order[m];
+          if (only && !(*only)[static_cast<std::size_t>(vi)]) continue;  // its row stays 0
+          Frame fr;
+          const bool has_frame = ws.frame(m, fr);
+          ws.heights(m, has_frame ? &fr : nullptr);
+          ws.moments(&out[static_cast<std::size_t>(vi) * nm]);
         }
-      }
-      const int stamp = static_cast<int>(cell_id);
-      Vec3 lo = g_pts[begin], hi = lo;
-      for (int k = begin; k < end; ++k) lo.minimize(g_pts[k]), hi.maximize(g_pts[k]);
-      const Vec3 centre = 0.5 * (lo + hi);
-      const double reach = r + 0.5 * (hi - lo).norm();
-      local_vertices.clear();
-      local_faces.clear();
-      large_local.clear();
-      auto local_of = [&](int u) {
-        if (ws.vstamp[u] != stamp) {
-          ws.vstamp[u] = stamp;
-          ws.local[u] = static_cast<int>(local_vertices.size());
-          local_vertices.push_back(u);
-        }
-        return ws.local[u];
-      };
-      grid.for_each_within(centre, reach, [&](int u) { local_of(rank[u]); });
-      const std::size_t n_near = local_vertices.size();  // only these can be within R of a member
-      {  // their faces (in raw arrays sized for the most there can be: this loop is hot)
-        std::size_t most = 0;
-        for (std::size_t k = 0; k < n_near; ++k)
-          most += static_cast<std::size_t>(g_vf_start[local_vertices[k] + 1] - g_vf_start[local_vertices[k]]);
-        local_vertices.resize(n_near + 3 * most);
-        local_faces.resize(3 * most);
-        int* __restrict lv = local_vertices.data();
-        int* __restrict lf = local_faces.data();
-        int* __restrict vstamp = ws.vstamp.data();
-        int* __restrict fstamp = ws.fstamp.data();
-        int* __restrict local = ws.local.data();
-        const unsigned char* __restrict large_face = g_large.data();
-        int n_lv = static_cast<int>(n_near);
-        std::size_t n_lf = 0;
-        for (std::size_t k = 0; k < n_near; ++k) {
-          const int u = lv[k];
-          for (int j = g_vf_start[u]; j < g_vf_start[u + 1]; ++j) {
-            const int f = g_vf[j];
-            if (fstamp[f] == stamp || large_face[f]) continue;
-            fstamp[f] = stamp;
-            for (int a = 0; a < 3; ++a) {
-              const int w = g_tris[3 * f + a];
-              if (vstamp[w] != stamp) vstamp[w] = stamp, local[w] = n_lv, lv[n_lv++] = w;
-              lf[n_lf++] = local[w];
-            }
-          }
-        }
-        local_vertices.resize(static_cast<std::size_t>(n_lv));
-        local_faces.resize(n_lf);
-      }
-      if (!bvh.empty())
-        bvh.for_each_within(centre, reach, [&](int f) {
-          const int g = face_rank[f];
-          if (ws.fstamp[g] == stamp) return;
-          ws.fstamp[g] = stamp;
-          large_local.push_back(f);
-          for (int a = 0; a < 3; ++a) local_faces.push_back(local_of(g_tris[3 * g + a]));
-        });
-      const std::size_t nl = local_vertices.size(), nlf = local_faces.size() / 3;
-      const std::size_t first_large = nlf - large_local.size();
-      lx.resize(nl), ly.resize(nl), lz.resize(nl), inball.resize(nl);
-      for (std::size_t k = 0; k < nl; ++k) {
-        const Vec3 d = (g_pts[local_vertices[k]] - centre) * inv_r;
-        lx[k] = static_cast<float>(d[0]), ly[k] = static_cast<float>(d[1]), lz[k] = static_cast<float>(d[2]);
-      }
-      covering.resize(nlf), multi.resize(nlf), single_cell.resize(nlf), hit_list.resize(nlf);
-      // the small faces' corner ids, corner by corner, for select_faces
-      for (auto& a : corner_id) a.resize(first_large);
-      face_flag.resize(first_large);
-      for (std::size_t f = 0; f < first_large; ++f)
-        for (int a = 0; a < 3; ++a) corner_id[a][f] = local_faces[3 * f + a];
-      single_t.resize(nlf);
-      pu.resize(nl), pv.resize(nl), ph.resize(nl), code.resize(nl);
-
-      for (int m_idx = begin; m_idx < end; ++m_idx) {
-        const int vi = order[m_idx];
-        if (only && !(*only)[static_cast<std::size_t>(vi)]) continue;  // its row stays 0
-        const Vec3 c = g_pts[m_idx];
-        const Vec3 cl = (c - centre) * inv_r;
-        const float cx = static_cast<float>(cl[0]), cy = static_cast<float>(cl[1]), cz = static_cast<float>(cl[2]);
-        auto large_is_candidate = [&](std::size_t f) {  // a large face: does it pass within R?
-          const int* t = &tris[3 * large_local[f - first_large]];
-          return detail::point_triangle_distance2(c, pts[t[0]], pts[t[1]], pts[t[2]]) <= r * r;
-        };
-
-        Vec3 n = normals[vi];
-        Vec3 fallback(0, 0, 0);
-        int fallback_vertex = std::numeric_limits<int>::max();
-        if (n.sqrnorm() == 0) {  // isolated or zero-area fan: the nearby surface's normal
-#pragma omp simd
-          for (std::size_t k = 0; k < nl; ++k) {
-            const float dx = lx[k] - cx, dy = ly[k] - cy, dz = lz[k] - cz;
-            inball[k] = dx * dx + dy * dy + dz * dz <= 1.0f;
-          }
-          for (std::size_t k = n_near; k < nl; ++k) inball[k] = 0;  // beyond the reach: never
-          Vec3 sum(0, 0, 0);
-          for (std::size_t f = 0; f < nlf; ++f) {
-            const int* t = &local_faces[3 * f];
-            if (f >= first_large ? large_is_candidate(f)
-                                 : (inball[t[0]] | inball[t[1]] | inball[t[2]]) != 0) {
-              const Vec3 p0(lx[t[0]], ly[t[0]], lz[t[0]]), p1(lx[t[1]], ly[t[1]], lz[t[1]]),
-                  p2(lx[t[2]], ly[t[2]], lz[t[2]]);
-              sum += OpenMesh::cross(p1 - p0, p2 - p0);
-              for (int a = 0; a < 3; ++a)  // the candidates' lowest-indexed corner sets the axis
-                fallback_vertex = std::min(fallback_vertex, order[local_vertices[static_cast<std::size_t>(t[a])]]);
-            }
-          }
-          if (sum.norm() > 0) n = sum.normalized();
-          if (n.sqrnorm() > 0 && fallback_vertex != std::numeric_limits<int>::max()) {
-            // the tangential part of the direction to that corner: it turns with the mesh (a fixed
-            // world axis would not, and the grid's cells would fall elsewhere on a rotated copy)
-            Vec3 d = pts[fallback_vertex] - c;
-            d -= OpenMesh::dot(d, n) * n;
-            if (d.norm() > 1e-12 * (pts[fallback_vertex] - c).norm() && d.norm() > 0) fallback = d.normalized();
-          }
-        }
-        float* dst = &out[static_cast<std::size_t>(vi) * nm];
-        std::fill(ws.best_abs.begin(), ws.best_abs.end(), std::numeric_limits<float>::infinity());
-        if (n.sqrnorm() > 0) {
-          const Vec3 xa = tangent_axis(mesh, Mesh::VertexHandle(vi), n, fallback), ya = OpenMesh::cross(n, xa);
-          // projections in cell units (cell i's centre at u = i) and heights in units of R
-          const float xs0 = float(xa[0] / s), xs1 = float(xa[1] / s), xs2 = float(xa[2] / s);
-          const float ys0 = float(ya[0] / s), ys1 = float(ya[1] / s), ys2 = float(ya[2] / s);
-          const float ns0 = float(n[0]), ns1 = float(n[1]), ns2 = float(n[2]);
-          const float u0 = 1.0f / s - 0.5f;
-          const float u_off = u0 - (cx * xs0 + cy * xs1 + cz * xs2);
-          const float v_off = u0 - (cx * ys0 + cy * ys1 + cz * ys2);
-          // first pass, vectorised, over the local vertices (about half as many as faces): the
-          // projection (u, v) and height h of each, and a code for the face test below
-          const Frame fr{cx, cy, cz, xs0, xs1, xs2, u_off, ys0, ys1, ys2, v_off, ns0, ns1, ns2, G};
-          project_vertices(nl, n_near, lx.data(), ly.data(), lz.data(), fr, pu.data(), pv.data(), ph.data(),
-                           code.data());
-          // the few candidate faces whose projected bounding box contains a cell centre,
-          // gathered without a branch a face
-          std::size_t n_cover = 0, n_small = 0;
-          {
-            select_faces(first_large, corner_id[0].data(), corner_id[1].data(), corner_id[2].data(), code.data(),
-                         face_flag.data());
-            int* __restrict cov = covering.data();
-            const std::uint32_t* __restrict flag = face_flag.data();
-            std::size_t f = 0;
-            for (; f < first_large; ++f) {  // without a branch a face
-              cov[n_cover] = static_cast<int>(f);
-              n_cover += flag[f];
-            }
-            n_small = n_cover;
-            for (f = first_large; f < nlf; ++f) cov[n_cover++] = static_cast<int>(f);
-          }
-          float* __restrict best_abs = ws.best_abs.data();
-          float* __restrict height = ws.height.data();
-          const float tol = 1e-6f;  // in cell units: scale independent
-          // the cell's line meets the face at height t: nearest hit wins; of two equally near, the
-          // one above (independent of face order). Branch-free: `use` is false for no cell.
-          auto update = [&](int cell, bool use, float w0, float w1, float h0, float h1, float h2) {
-            const float w2 = 1.0f - w0 - w1;
-            const float t_hit = w0 * h0 + w1 * h1 + w2 * h2;
-            const float abs_t = std::abs(t_hit);
-            const float b = best_abs[cell], h = height[cell];
-            const bool inside = !((w0 < -tol) | (w1 < -tol) | (w2 < -tol));
-            const bool better = use & inside & ((abs_t < b) | ((abs_t == b) & (t_hit > h)));
-            best_abs[cell] = better ? abs_t : b;
-            height[cell] = better ? t_hit : h;
-          };
-          const std::uint32_t* __restrict cd = code.data();
-          // the cells whose centre lies in a face's projected bounding box, from its corners' codes
-          auto face_cells = [&](const int* t, int& i0, int& i1, int& j0, int& j1) {
-            const std::uint32_t c0 = cd[t[0]], c1 = cd[t[1]], c2 = cd[t[2]];
-            i0 = std::min({corner_lo(c0, 0), corner_lo(c1, 0), corner_lo(c2, 0)});
-            i1 = std::max({corner_hi(c0, 0), corner_hi(c1, 0), corner_hi(c2, 0)});
-            j0 = std::min({corner_lo(c0, 9), corner_lo(c1, 9), corner_lo(c2, 9)});
-            j1 = std::max({corner_hi(c0, 9), corner_hi(c1, 9), corner_hi(c2, 9)});
-          };
-          // Most faces (all but a few at a million vertices) cover one cell centre: they are
-          // tested together, vectorised; the others (and the large faces) one by one below.
-          std::size_t n_multi = 0;
-          {
-            int* __restrict scell = single_cell.data();
-            float* __restrict st = single_t.data();
-            std::uint32_t* __restrict smulti = face_flag.data();  // the flags are used up: reused
-            test_one_cell_faces(n_small, covering.data(), corner_id[0].data(), corner_id[1].data(),
-                                corner_id[2].data(), cd, pu.data(), pv.data(), ph.data(), cell_lut.data(), G,
-                                nc, tol, scell, st, smulti);
-            // the hits (about half): updating the scratch cell for the others would chain every
-            // iteration to the last through memory
-            int* __restrict hits = hit_list.data();
-            std::size_t n_hit = 0;
-            for (std::size_t k = 0; k < n_small; ++k) {
-              hits[n_hit] = static_cast<int>(k);
-              n_hit += scell[k] != nc;
-            }
-            for (std::size_t e = 0; e < n_hit; ++e) {
-              const int k = hits[e], cell = scell[k];
-              const float t_hit = st[k], abs_t = std::abs(t_hit);
-              const float b = best_abs[cell], h = height[cell];
-              const bool better = (abs_t < b) | ((abs_t == b) & (t_hit > h));
-              best_abs[cell] = better ? abs_t : b;
-              height[cell] = better ? t_hit : h;
-            }
-            int* __restrict mul = multi.data();
-            for (std::size_t k = 0; k < n_small; ++k) {
-              mul[n_multi] = covering[k];
-              n_multi += smulti[k];
-            }
-            for (std::size_t k = n_small; k < n_cover; ++k) mul[n_multi++] = covering[k];
-          }
-          for (std::size_t k = 0; k < n_multi; ++k) {
-            const std::size_t f = static_cast<std::size_t>(multi[k]);
-            const int* t = &local_faces[3 * f];
-            int i0, i1, j0, j1;
-            face_cells(t, i0, i1, j0, j1);
-            if (f >= first_large && (i0 > i1 || j0 > j1 || !large_is_candidate(f))) continue;
-            const float x0 = pu[t[0]], x1 = pu[t[1]], x2 = pu[t[2]];
-            const float y0 = pv[t[0]], y1 = pv[t[1]], y2 = pv[t[2]];
-            const float area2 = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0);
-            if (!(std::abs(area2) > 1e-10f)) continue;  // seen edge-on: no line crosses it
-            const float h0 = ph[t[0]], h1 = ph[t[1]], h2 = ph[t[2]];
-            // barycentric coordinates are affine in the cell centre: step them along each row
-            const float inv_area2 = 1.0f / area2;
-            const float dw0 = (y1 - y2) * inv_area2, dw1 = (y2 - y0) * inv_area2;
-            auto row_start = [&](int j, int ilo, float& w0, float& w1) {
-              const float qy = static_cast<float>(j), qx = static_cast<float>(ilo);
-              w0 = ((x1 - qx) * (y2 - qy) - (x2 - qx) * (y1 - qy)) * inv_area2;
-              w1 = ((x2 - qx) * (y0 - qy) - (x0 - qx) * (y2 - qy)) * inv_area2;
-            };
-            if (i1 - i0 <= 1 && j1 - j0 <= 1) {  // at most 2 x 2 cells: no branch
-              for (int dj = 0; dj < 2; ++dj) {
-                const int j = j0 + dj;  // row G is an empty sentinel
-                const int ilo = std::max(i0, row_first[j]), ihi = std::min(i1, row_last[j]);
-                const bool row = j <= j1;
-                float w0, w1;
-                row_start(j, ilo, w0, w1);
-                const bool use_a = row & (ilo <= ihi), use_b = row & (ilo + 1 <= ihi);
-                const int cell_a = use_a ? row_cell[j] + (ilo - row_first[j]) : nc;
-                const int cell_b = use_b ? cell_a + 1 : nc;  // cell nc: scratch
-                update(cell_a, use_a, w0, w1, h0, h1, h2);
-                update(cell_b, use_b, w0 + dw0, w1 + dw1, h0, h1, h2);
-              }
-              continue;
-            }
-            for (int j = j0; j <= j1; ++j) {
-              const int ilo = std::max(i0, row_first[j]), ihi = std::min(i1, row_last[j]);
-              if (ilo > ihi) continue;
-              float w0, w1;
-              row_start(j, ilo, w0, w1);
-              int cell = row_cell[j] + (ilo - row_first[j]);
-              for (int i = ilo; i <= ihi; ++i, ++cell, w0 += dw0, w1 += dw1)
-                update(cell, true, w0, w1, h0, h1, h2);
-            }
-          }
-        }
-        for (int cell = 0; cell < nc; ++cell)
-          ws.height_d[cell] = ws.best_abs[cell] == std::numeric_limits<float>::infinity()
-                                  ? no_hit
-                                  : static_cast<double>(ws.height[cell]);
-        moments_product(2 * nm, nc, weights.data(), ws.height_d.data(), ws.acc.data(), ws.z.data());
-        for (int m = 0; m < nm; ++m) dst[m] = static_cast<float>(std::hypot(ws.z[m], ws.z[nm + m]));
       }
       progress.advance(static_cast<std::size_t>(end - begin));
     }
