@@ -55,6 +55,10 @@ meshsal_add_module(fusion SOURCES src/fusion.cpp DEPENDS core describe baselines
 # its contrast rows (exp and sqrt, simd.h clones) vectorise only without errno and trapping math
 set_source_files_properties(src/fusion.cpp PROPERTIES COMPILE_OPTIONS "-O3;-fno-trapping-math;-fno-math-errno")
 meshsal_add_module(evaluation SOURCES src/evaluation.cpp DEPENDS core describe segment saliency smooth baselines prior eval export fusion)
+# saliency-guided simplification on OpenMesh's Decimater (simplify.h)
+meshsal_add_module(simplify SOURCES src/simplify.cpp DEPENDS core PRIVATE_LIBS OpenMeshTools)
+# best views of a map (issue 15): an id-buffer rasteriser with render's camera conventions
+meshsal_add_module(viewpoint SOURCES src/viewpoint.cpp DEPENDS core render)
 
 add_library(meshsal INTERFACE)
 add_library(meshsal::meshsal ALIAS meshsal)

@@ -29,6 +29,10 @@ if [ "$sanitize" = 1 ] && [ "$build_dir" = build ]; then build_dir=build-asan; f
 
 packages=(cmake make g++ libopenmesh-dev libeigen3-dev libsuitesparse-dev libcli11-dev catch2
           libspectra-dev libpng-dev)
+# the Python package (python/, docs/python.md) and its tests, for Debian's /usr/bin/python3
+packages+=(python3-dev pybind11-dev python3-pybind11 python3-numpy python3-pytest)
+# the dataset workflow (workflows/Snakefile) and its tests
+packages+=(snakemake)
 # libFuzzer, the sanitizer runtimes and OpenMP for clang
 [ "$fuzz" = 0 ] || packages+=(clang-14 libclang-rt-14-dev libomp-14-dev)
 missing=()
@@ -48,7 +52,7 @@ config=(-DCMAKE_BUILD_TYPE=Release -DMESHSAL_WERROR="${MESHSAL_WERROR:-OFF}")
 if [ "$sanitize" = 1 ]; then
   # -O1 -g1: quick to build, fast enough to run the whole suite, line numbers in reports
   config=(-DCMAKE_BUILD_TYPE=Debug "-DCMAKE_CXX_FLAGS_DEBUG=-O1 -g1" -DMESHSAL_SANITIZE=address,undefined
-          -DMESHSAL_BUILD_BENCHMARKS=OFF -DMESHSAL_WERROR="${MESHSAL_WERROR:-OFF}")
+          -DMESHSAL_BUILD_BENCHMARKS=OFF -DMESHSAL_BUILD_PYTHON=OFF -DMESHSAL_WERROR="${MESHSAL_WERROR:-OFF}")
 fi
 cmake -S . -B "$build_dir" "${config[@]}" >&2
 cmake --build "$build_dir" -j "$(nproc)" >&2

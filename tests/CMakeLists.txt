@@ -45,3 +45,6 @@ if(MESHSAL_BUILD_APPS)
 endif()
 # every file in tests/fuzz-cases/<format>/ (what ever crashed or hung a reader) in a child process
 meshsal_add_test(fuzz_cases core)
+meshsal_add_test(viewpoint viewpoint render)   # runs meshsal-viewpoint too when built
+meshsal_add_test(simplify simplify export)   # runs meshsal-simplify too when built
+add_subdirectory(workflow)

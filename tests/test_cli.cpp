@@ -121,7 +121,8 @@ TEST_CASE("help: --help documents every option with its default from the library
   // one flag, one meaning: no tool lists a flag twice (CLI11 lets two option groups hold the same
   // name, and the first one then takes every value)
   for (const char* tool : {"meshsal", "meshsal-eval", "meshsal-describe", "meshsal-segment", "meshsal-saliency",
-                           "meshsal-smooth", "meshsal-render", "meshsal-inspect"}) {
+                           "meshsal-smooth", "meshsal-render", "meshsal-inspect", "meshsal-simplify",
+                           "meshsal-viewpoint"}) {
     INFO(tool);
     REQUIRE(run_command(app(tool) + " --help", &help) == 0);
     std::istringstream lines(help);
@@ -218,6 +219,20 @@ TEST_CASE("the default map is the fusion, and --preset paper writes the chain ma
   CHECK_THAT(err, Catch::Contains("no weight for cue"));
 }
 
+TEST_CASE("smooth --also writes the map to more files in the run, the bytes of a run each") {
+  const std::string dir = temp_dir(), chain = dir + "/cli_also_chain.om";
+  REQUIRE(run_command(app("meshsal-describe") + " " + bundled_mesh() + " - " + kQuiet + " | " + app("meshsal-segment") +
+                      " - - " + kQuiet + " | " + app("meshsal-saliency") + " - " + chain + kQuiet) == 0);
+  const std::string txt = dir + "/cli_also.txt", ply = dir + "/cli_also.ply", om = dir + "/cli_also.om";
+  REQUIRE(run_command(app("meshsal-smooth") + " " + chain + " " + txt + " --also " + ply + " --also " + om + kQuiet) == 0);
+  for (const std::string& one : {txt, ply, om}) {
+    INFO(one);
+    const std::string alone = dir + "/cli_alone" + one.substr(one.rfind('.'));
+    REQUIRE(run_command(app("meshsal-smooth") + " " + chain + " " + alone + kQuiet) == 0);
+    CHECK(bytes_of(one) == bytes_of(alone));
+  }
+}
+
 TEST_CASE("CHOLMOD's messages never reach stdout, where the mesh bytes go") {
   // With the paper's sigma2 the chain's factorisation fails on the gaze horse
   // (docs/evaluation.md); CHOLMOD used to print its warning with printf, into the stream.
@@ -242,6 +257,8 @@ TEST_CASE("numbers out of range are refused in one sentence a person would write
       {"meshsal-describe", in + " " + om + " --radius 0", "meshsal-describe: usage error: --radius must be a positive number"},
       {"meshsal-saliency", om + " " + om + " --sigma2 -0.1", "meshsal-saliency: usage error: --sigma2 must be a positive number"},
       {"meshsal-smooth", om + " " + txt + " --smooth-iterations -1", "meshsal-smooth: usage error: --smooth-iterations must be at least 0"},
+      {"meshsal-smooth", om + " " + txt + " --also -", "meshsal-smooth: usage error: --also: a file name is needed (- is OUTPUT's alone)"},
+      {"meshsal-smooth", om + " " + txt + " --also " + png, "meshsal-smooth: usage error: OUTPUT must end in .om, .ply or .txt (or be - for .om on stdout)"},
       {"meshsal", in + " " + txt + " --sigma2 nan", "meshsal: usage error: --sigma2 must be a positive number"},
       {"meshsal", in + " " + txt + " --lee-rings 0", "meshsal: usage error: --lee-rings must be at least 1"},
       {"meshsal", in + " " + txt + " -j -1", "meshsal: usage error: --threads must be at least 0"},
@@ -263,7 +280,8 @@ TEST_CASE("no help or refusal shows CLI11's raw range text") {
   std::string all;
   int probed = 0;
   for (const char* tool : {"meshsal", "meshsal-eval", "meshsal-describe", "meshsal-segment", "meshsal-saliency",
-                           "meshsal-smooth", "meshsal-render", "meshsal-inspect"}) {
+                           "meshsal-smooth", "meshsal-render", "meshsal-inspect", "meshsal-simplify",
+                           "meshsal-viewpoint"}) {
     std::string text;
     REQUIRE(run_command(app(tool) + " --help 2>&1", &text) == 0);
     all += text;

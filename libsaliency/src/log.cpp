@@ -7,6 +7,7 @@ namespace meshsal {
 namespace {
 std::atomic<int> g_level{static_cast<int>(LogLevel::Warning)};
 std::mutex g_mutex;
+thread_local std::shared_ptr<const ProgressSink> t_sink;  // ProgressSinkScope
 
 void emit(const std::string& line) {
   std::lock_guard<std::mutex> lock(g_mutex);
@@ -29,17 +30,37 @@ void log_debug(const std::string& m) {
   if (g_level >= static_cast<int>(LogLevel::Debug)) emit("meshsal: " + m);
 }
 
+ProgressSinkScope::ProgressSinkScope(ProgressSink sink) : previous_(std::move(t_sink)) {
+  if (sink) t_sink = std::make_shared<const ProgressSink>(std::move(sink));
+}
+
+ProgressSinkScope::~ProgressSinkScope() { t_sink = std::move(previous_); }
+
 Progress::Progress(std::string label, std::size_t total)
-    : label_(std::move(label)), total_(total), start_(std::chrono::steady_clock::now()) {}
+    : label_(std::move(label)), total_(total), start_(std::chrono::steady_clock::now()), sink_(t_sink) {}
 
 Progress::~Progress() {
   if (printed_decile_ > 0) emit("meshsal: " + label_ + ": done");
+  if (sink_ && total_ > 0) report(10);
+}
+
+void Progress::report(int decile) {
+  std::lock_guard<std::mutex> lock(sink_mutex_);
+  if (decile <= sunk_decile_.load()) return;
+  sunk_decile_ = decile;
+  try {
+    (*sink_)(label_, decile / 10.0);
+  } catch (...) {
+    // a sink must not throw; a loop's progress is no reason to fail it
+  }
 }
 
 void Progress::advance(std::size_t n) {
   std::size_t done = done_.fetch_add(n) + n;
-  if (total_ == 0 || g_level < static_cast<int>(LogLevel::Info)) return;
+  if (total_ == 0 || (!sink_ && g_level < static_cast<int>(LogLevel::Info))) return;
   int decile = static_cast<int>(10 * done / total_);
+  if (sink_ && decile < 10 && decile > sunk_decile_.load(std::memory_order_relaxed)) report(decile);
+  if (g_level < static_cast<int>(LogLevel::Info)) return;
   int seen = printed_decile_.load();
   if (decile <= seen || decile >= 10) return;
   double elapsed =

@@ -29,7 +29,7 @@ std::vector<PropertyInfo> contract() {
           info(seed),                info(saliency),         info(saliency_chain),
           info(format_version),      info(source_vertex_count), info(run_describe),
           info(run_segment),         info(run_saliency),     info(run_smooth),
-          info(run_fusion),          info(run_prior)};
+          info(run_fusion),          info(run_prior),       info(run_simplify)};
 }
 
 std::optional<std::string> stored_type(const Mesh& mesh, Entity entity, const std::string& name) {

@@ -460,40 +460,20 @@ Geometry geometry(const Mesh& mesh) {
   Geometry g;
   const std::size_t n = mesh.n_vertices();
   g.points = mesh.points();
-  g.triangles.reserve(mesh.n_faces());
-  const bool status = mesh.has_face_status();
-  for (auto f : mesh.faces()) {
-    if (status && mesh.status(f).deleted()) continue;
-    auto h = mesh.halfedge_handle(f);
-    const int a = mesh.to_vertex_handle(h).idx();
-    h = mesh.next_halfedge_handle(h);
-    const int b = mesh.to_vertex_handle(h).idx();
-    const int c = mesh.to_vertex_handle(mesh.next_halfedge_handle(h)).idx();
-    g.triangles.push_back({a, b, c});
-  }
-  if (g.triangles.empty()) throw InputError("cannot render a mesh without faces");
+  RenderFrame frame = render_frame(mesh, "render");
+  g.triangles = std::move(frame.triangles);
+  g.center = frame.center, g.radius = frame.radius;
   std::vector<Vec3> sum(n, Vec3(0, 0, 0));
-  std::vector<std::uint8_t> used(n, 0);
   for (const Triangle& t : g.triangles) {
     const Vec3 fn = (g.points[t[1]] - g.points[t[0]]) % (g.points[t[2]] - g.points[t[0]]);
-    for (int v : t) sum[v] += fn, used[v] = 1;
+    for (int v : t) sum[v] += fn;
   }
-  Vec3 lo(std::numeric_limits<double>::infinity()), hi = -lo;
   g.normals.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
     const double len = sum[i].norm();
     const Vec3 unit = len > 0 ? Vec3(sum[i] / len) : Vec3(0, 0, 0);
     g.normals[i] = OpenMesh::Vec3f(float(unit[0]), float(unit[1]), float(unit[2]));
-    if (!used[i]) continue;
-    const Vec3& p = g.points[i];
-    if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2]))
-      throw InputError("cannot render a mesh with non-finite points (vertex " + std::to_string(i) + ")");
-    lo.minimize(p), hi.maximize(p);
   }
-  g.center = 0.5 * (lo + hi);
-  for (std::size_t i = 0; i < n; ++i)
-    if (used[i]) g.radius = std::max(g.radius, (g.points[i] - g.center).norm());
-  if (!(g.radius > 0)) g.radius = 1;  // every face degenerate at one point: any frame shows it
   return g;
 }
 
@@ -599,6 +579,40 @@ RenderLayout render_layout(const RenderOptions& o, bool property_is_float) {
     layout.views.push_back({x0, y0, x1 - x0, y1 - y0});
   }
   return layout;
+}
+
+RenderFrame render_frame(const Mesh& mesh, const std::string& who) {
+  RenderFrame f;
+  const std::size_t n = mesh.n_vertices();
+  const Vec3* points = mesh.points();
+  f.triangles.reserve(mesh.n_faces());
+  const bool status = mesh.has_face_status();
+  for (auto face : mesh.faces()) {
+    if (status && mesh.status(face).deleted()) continue;
+    auto h = mesh.halfedge_handle(face);
+    const int a = mesh.to_vertex_handle(h).idx();
+    h = mesh.next_halfedge_handle(h);
+    const int b = mesh.to_vertex_handle(h).idx();
+    const int c = mesh.to_vertex_handle(mesh.next_halfedge_handle(h)).idx();
+    f.triangles.push_back({a, b, c});
+  }
+  if (f.triangles.empty()) throw InputError(who + ": the mesh has no faces");
+  f.in_face.assign(n, 0);
+  for (const auto& t : f.triangles)
+    for (int v : t) f.in_face[static_cast<std::size_t>(v)] = 1;
+  Vec3 lo(std::numeric_limits<double>::infinity()), hi = -lo;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!f.in_face[i]) continue;
+    const Vec3& p = points[i];
+    if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2]))
+      throw InputError(who + ": the mesh has non-finite points (vertex " + std::to_string(i) + ")");
+    lo.minimize(p), hi.maximize(p);
+  }
+  f.center = 0.5 * (lo + hi);
+  for (std::size_t i = 0; i < n; ++i)
+    if (f.in_face[i]) f.radius = std::max(f.radius, (points[i] - f.center).norm());
+  if (!(f.radius > 0)) f.radius = 1;  // every face degenerate at one point: any frame shows it
+  return f;
 }
 
 Image render(const Mesh& mesh, const RenderOptions& o) {

@@ -8,6 +8,9 @@
 #include <atomic>
 #include <chrono>
 #include <cstddef>
+#include <functional>
+#include <memory>
+#include <mutex>
 #include <string>
 
 namespace meshsal {
@@ -20,6 +23,26 @@ LogLevel log_level();
 void log_warning(const std::string& message);  ///< "meshsal: warning: <message>"
 void log_info(const std::string& message);     ///< "meshsal: <message>"
 void log_debug(const std::string& message);    ///< "meshsal: <message>" at Debug level
+
+/// Where a long loop's progress also goes, whatever the log level (the Python binding's
+/// `progress=` callback): `sink(label, fraction)` at each tenth (0.1 ... 0.9) and with 1 when the
+/// loop is done. A Progress takes the sink of the thread that constructs it (set there by a
+/// ProgressSinkScope), so concurrent jobs on other threads keep their own; the sink may be called
+/// from any of the loop's worker threads, one call at a time, fractions increasing. It must not
+/// throw (anything it throws is dropped).
+using ProgressSink = std::function<void(const std::string& label, double fraction)>;
+
+/// Sets the calling thread's progress sink for its lifetime (the previous one is restored after).
+class ProgressSinkScope {
+public:
+  explicit ProgressSinkScope(ProgressSink sink);
+  ~ProgressSinkScope();
+  ProgressSinkScope(const ProgressSinkScope&) = delete;
+  ProgressSinkScope& operator=(const ProgressSinkScope&) = delete;
+
+private:
+  std::shared_ptr<const ProgressSink> previous_;
+};
 
 /// Progress of one long loop, printed to stderr at Info level as "<label>: 10% 20% ... done".
 /// Nothing is printed for work that finishes within half a second. Thread-safe `advance`.
@@ -37,6 +60,10 @@ private:
   std::atomic<std::size_t> done_{0};
   std::atomic<int> printed_decile_{0};
   std::chrono::steady_clock::time_point start_;
+  std::shared_ptr<const ProgressSink> sink_;  ///< the constructing thread's (ProgressSinkScope)
+  std::atomic<int> sunk_decile_{0};           ///< the last tenth given to the sink
+  std::mutex sink_mutex_;
+  void report(int decile);  ///< sink(label, decile / 10) if that tenth is new
 };
 
 /// Wall-clock seconds since construction; `log_info(label + " took Xs")` on `report()`.

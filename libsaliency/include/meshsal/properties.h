@@ -88,6 +88,9 @@ inline constexpr Property<std::string, Entity::Mesh> run_prior{
     "meshsal.run.prior", "string", "prior", "",
     "JSON record of the height prior mixed into meshsal.saliency (--height-prior); absent when the "
     "map has no prior"};
+inline constexpr Property<std::string, Entity::Mesh> run_simplify{
+    "meshsal.run.simplify", "string", "simplify", "",
+    "JSON record of the saliency-guided simplification that made this mesh (meshsal-simplify)"};
 
 /// Untyped description of a contract property, for documentation and `meshsal-inspect`.
 struct PropertyInfo {

@@ -30,6 +30,7 @@
 #include <meshsal/geometry.h>  // UpAxis
 #include <meshsal/mesh.h>
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -120,6 +121,18 @@ struct RenderLayout {
 
 /// The layout `render` uses for these options (`property_is_float`: whether a colour bar is drawn).
 RenderLayout render_layout(const RenderOptions& options, bool property_is_float);
+
+/// The faces `render` draws and the sphere it frames: the faces' vertex triples (mesh order,
+/// deleted faces skipped), the centre of the bounding box of the vertices in a face, and the
+/// largest distance from it (1 when they all coincide). Throws InputError ("<who>: the mesh has no
+/// faces", "<who>: the mesh has non-finite points (vertex i)").
+struct RenderFrame {
+  std::vector<std::array<int, 3>> triangles;
+  std::vector<std::uint8_t> in_face;  ///< per vertex: 1 when it is a corner of a face
+  Vec3 center = Vec3(0, 0, 0);
+  double radius = 0.0;
+};
+RenderFrame render_frame(const Mesh& mesh, const std::string& who = "render");
 
 /// Renders the mesh (`log_info` says a float property's colour range and what it clipped).
 /// Throws OptionError for options out of range, InputError for a mesh without
