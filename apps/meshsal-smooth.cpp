@@ -42,7 +42,9 @@ int main(int argc, char** argv) {
     cli::check_output_target(output);
     for (const std::string& f : also) {
       if (f == "-") throw OptionError("--also: a file name is needed (- is OUTPUT's alone)");
-      cli::check_saliency_output(f);
+      const std::string format = format_of(f);
+      if (format != "om" && format != "ply" && format != "txt")
+        throw OptionError("--also " + f + ": the file must end in .om, .ply or .txt");
     }
     const FusionOptions fusion_options = fusion.resolved();
     Mesh mesh;

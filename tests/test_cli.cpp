@@ -258,7 +258,7 @@ TEST_CASE("numbers out of range are refused in one sentence a person would write
       {"meshsal-saliency", om + " " + om + " --sigma2 -0.1", "meshsal-saliency: usage error: --sigma2 must be a positive number"},
       {"meshsal-smooth", om + " " + txt + " --smooth-iterations -1", "meshsal-smooth: usage error: --smooth-iterations must be at least 0"},
       {"meshsal-smooth", om + " " + txt + " --also -", "meshsal-smooth: usage error: --also: a file name is needed (- is OUTPUT's alone)"},
-      {"meshsal-smooth", om + " " + txt + " --also " + png, "meshsal-smooth: usage error: OUTPUT must end in .om, .ply or .txt (or be - for .om on stdout)"},
+      {"meshsal-smooth", om + " " + txt + " --also " + png, "meshsal-smooth: usage error: --also " + png + ": the file must end in .om, .ply or .txt"},
       {"meshsal", in + " " + txt + " --sigma2 nan", "meshsal: usage error: --sigma2 must be a positive number"},
       {"meshsal", in + " " + txt + " --lee-rings 0", "meshsal: usage error: --lee-rings must be at least 1"},
       {"meshsal", in + " " + txt + " -j -1", "meshsal: usage error: --threads must be at least 0"},
