@@ -6,6 +6,7 @@
 #include <meshsal/properties.h>
 
 #include "font5x7.h"
+#include "raster.h"
 
 #include <png.h>
 
@@ -230,17 +231,12 @@ Camera make_camera(const ViewAngles& view, const RenderOptions& o, const Vec3& c
 
 using Triangle = std::array<int, 3>;
 
-constexpr int kSubBits = 8;                 // fixed point: 1/256 sample
-constexpr std::int32_t kSub = 1 << kSubBits;
+using detail::kSub;                         // fixed point: 1/256 sample (raster.h)
 constexpr double kGuardBand = 1 << 22;      // samples; 2^22 * 2^8 fits int32, products int64
 constexpr std::int32_t kClipped = std::numeric_limits<std::int32_t>::min();
 
 std::uint8_t to_byte(double x) { return static_cast<std::uint8_t>(std::clamp(std::lround(x), 0L, 255L)); }
 
-// Floor and ceiling of a / 256 (>> is an arithmetic shift for negative values with every supported
-// compiler, and C++20 requires it).
-std::int32_t floor_sub(std::int32_t a) { return a >> kSubBits; }
-std::int32_t ceil_sub(std::int32_t a) { return -((-a) >> kSubBits); }
 
 /// One view's samples: colour and depth ("nearness": larger is nearer).
 struct SampleBuffer {
@@ -305,54 +301,32 @@ void rasterize(const std::vector<Triangle>& triangles, const std::vector<ScreenV
     const ScreenVertex* b = &screen[t[1]];
     const ScreenVertex* c = &screen[t[2]];
     if (a->x == kClipped || b->x == kClipped || c->x == kClipped) continue;
-    // Sample (i, j) sits at (i + 1/2, j + 1/2): the samples inside the triangle's bounding box.
-    // Most triangles of a big mesh contain none, so this test comes first.
-    const std::int32_t i0 = std::max(0, ceil_sub(std::min({a->x, b->x, c->x}) - kSub / 2));
-    const std::int32_t i1 = std::min(W - 1, floor_sub(std::max({a->x, b->x, c->x}) - kSub / 2));
-    if (i0 > i1) continue;
-    const std::int32_t j0 = std::max(0, ceil_sub(std::min({a->y, b->y, c->y}) - kSub / 2));
-    const std::int32_t j1 = std::min(H - 1, floor_sub(std::max({a->y, b->y, c->y}) - kSub / 2));
-    if (j0 > j1) continue;
-    // Edge function of p -> q at (x, y): positive on the left; exact in 64-bit integers.
-    auto edge = [](const ScreenVertex* p, const ScreenVertex* q, std::int64_t x, std::int64_t y) {
-      return std::int64_t(q->x - p->x) * (y - p->y) - std::int64_t(q->y - p->y) * (x - p->x);
-    };
+    detail::TriangleSamples ts;
+    if (!detail::triangle_samples(a, b, c, W, H, ts)) continue;
     int v0 = t[0], v1 = t[1], v2 = t[2];
-    std::int64_t area = edge(a, b, c->x, c->y);
-    if (area == 0) continue;
-    if (area < 0) std::swap(b, c), std::swap(v1, v2), area = -area;
-    const std::int64_t sx0 = std::int64_t(i0) * kSub + kSub / 2, sy0 = std::int64_t(j0) * kSub + kSub / 2;
-    // w0 weighs a (edge b -> c), w1 weighs b, w2 weighs c; their steps per sample in x and y.
-    std::int64_t row0 = edge(b, c, sx0, sy0), row1 = edge(c, a, sx0, sy0), row2 = edge(a, b, sx0, sy0);
-    const std::int64_t dx0 = -std::int64_t(c->y - b->y) * kSub, dy0 = std::int64_t(c->x - b->x) * kSub;
-    const std::int64_t dx1 = -std::int64_t(a->y - c->y) * kSub, dy1 = std::int64_t(a->x - c->x) * kSub;
-    const std::int64_t dx2 = -std::int64_t(b->y - a->y) * kSub, dy2 = std::int64_t(b->x - a->x) * kSub;
-    const double inv_area = 1.0 / static_cast<double>(area);
+    if (ts.swapped) std::swap(v1, v2);
+    const double inv_area = 1.0 / static_cast<double>(ts.area);
     const double q0 = a->q, q1 = b->q, q2 = c->q;
-    for (std::int32_t j = j0; j <= j1; ++j, row0 += dy0, row1 += dy1, row2 += dy2) {
-      std::int64_t w0 = row0, w1 = row1, w2 = row2;
-      for (std::int32_t i = i0; i <= i1; ++i, w0 += dx0, w1 += dx1, w2 += dx2) {
-        if ((w0 | w1 | w2) < 0) continue;  // outside: some edge function is negative
-        const double b0 = w0 * inv_area, b1 = w1 * inv_area, b2 = w2 * inv_area;
-        // q is affine in screen space for both projections (1/depth for perspective).
-        const double q = b0 * q0 + b1 * q1 + b2 * q2;
-        const std::size_t k = static_cast<std::size_t>(j) * W + static_cast<std::size_t>(i);
-        if (!(static_cast<float>(q) > buf.near[k])) continue;
-        buf.near[k] = static_cast<float>(q);
-        // Perspective-correct weights of the vertex attributes.
-        double u0 = b0, u1 = b1, u2 = b2;
-        if (!orthographic) u0 = b0 * q0 / q, u1 = b1 * q1 / q, u2 = b2 * q2 / q;
-        const double s = u0 * a->shade + u1 * b->shade + u2 * c->shade;
-        std::uint8_t* out = &buf.rgb[3 * k];
-        if (nearest_color) {
-          const int v = (u0 >= u1 && u0 >= u2) ? v0 : (u1 >= u2 ? v1 : v2);
-          for (int ch = 0; ch < 3; ++ch) out[ch] = to_byte(albedo[v][ch] * s);
-        } else {
-          for (int ch = 0; ch < 3; ++ch)
-            out[ch] = to_byte((u0 * albedo[v0][ch] + u1 * albedo[v1][ch] + u2 * albedo[v2][ch]) * s);
-        }
+    ts.for_each([&](std::int32_t i, std::int32_t j, std::int64_t w0, std::int64_t w1, std::int64_t w2) {
+      const double b0 = w0 * inv_area, b1 = w1 * inv_area, b2 = w2 * inv_area;
+      // q is affine in screen space for both projections (1/depth for perspective).
+      const double q = b0 * q0 + b1 * q1 + b2 * q2;
+      const std::size_t k = static_cast<std::size_t>(j) * W + static_cast<std::size_t>(i);
+      if (!(static_cast<float>(q) > buf.near[k])) return;
+      buf.near[k] = static_cast<float>(q);
+      // Perspective-correct weights of the vertex attributes.
+      double u0 = b0, u1 = b1, u2 = b2;
+      if (!orthographic) u0 = b0 * q0 / q, u1 = b1 * q1 / q, u2 = b2 * q2 / q;
+      const double s = u0 * a->shade + u1 * b->shade + u2 * c->shade;
+      std::uint8_t* out = &buf.rgb[3 * k];
+      if (nearest_color) {
+        const int v = (u0 >= u1 && u0 >= u2) ? v0 : (u1 >= u2 ? v1 : v2);
+        for (int ch = 0; ch < 3; ++ch) out[ch] = to_byte(albedo[v][ch] * s);
+      } else {
+        for (int ch = 0; ch < 3; ++ch)
+          out[ch] = to_byte((u0 * albedo[v0][ch] + u1 * albedo[v1][ch] + u2 * albedo[v2][ch]) * s);
       }
-    }
+    });
   }
 }
 

@@ -4,6 +4,8 @@
 #include <meshsal/log.h>
 #include <meshsal/properties.h>
 
+#include "raster.h"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -58,13 +60,9 @@ Scene make_scene(const Mesh& mesh, const std::vector<double>* map) {
   return s;
 }
 
-// ---- the id buffer (render.cpp's conventions: fixed point 1/256 sample, samples at centres) ----
+// ---- the id buffer (raster.h: the triangle walk render.cpp uses, fixed point 1/256 sample) ----
 
-constexpr int kSubBits = 8;
-constexpr std::int32_t kSub = 1 << kSubBits;
-
-std::int32_t floor_sub(std::int32_t a) { return a >> kSubBits; }
-std::int32_t ceil_sub(std::int32_t a) { return -((-a) >> kSubBits); }
+using detail::kSub;
 
 /// x rounded to the nearest integer, halves away from zero (std::lround's value, |x| < 2^30),
 /// inline: llround is a library call, and the projection makes two per vertex and view.
@@ -109,38 +107,18 @@ void draw_ids(const Scene& s, const View& cam, int res, Buffers& b) {
     const ScreenVertex* a = &b.screen[t[0]];
     const ScreenVertex* p = &b.screen[t[1]];
     const ScreenVertex* c = &b.screen[t[2]];
-    const std::int32_t i0 = std::max(0, ceil_sub(std::min({a->x, p->x, c->x}) - kSub / 2));
-    const std::int32_t i1 = std::min(W - 1, floor_sub(std::max({a->x, p->x, c->x}) - kSub / 2));
-    if (i0 > i1) continue;
-    const std::int32_t j0 = std::max(0, ceil_sub(std::min({a->y, p->y, c->y}) - kSub / 2));
-    const std::int32_t j1 = std::min(H - 1, floor_sub(std::max({a->y, p->y, c->y}) - kSub / 2));
-    if (j0 > j1) continue;
-    auto edge = [](const ScreenVertex* u, const ScreenVertex* v, std::int64_t x, std::int64_t y) {
-      return std::int64_t(v->x - u->x) * (y - u->y) - std::int64_t(v->y - u->y) * (x - u->x);
-    };
-    std::int64_t area = edge(a, p, c->x, c->y);
-    if (area == 0) continue;
-    if (area < 0) std::swap(p, c), area = -area;
-    const std::int64_t sx0 = std::int64_t(i0) * kSub + kSub / 2, sy0 = std::int64_t(j0) * kSub + kSub / 2;
-    std::int64_t row0 = edge(p, c, sx0, sy0), row1 = edge(c, a, sx0, sy0), row2 = edge(a, p, sx0, sy0);
-    const std::int64_t dx0 = -std::int64_t(c->y - p->y) * kSub, dy0 = std::int64_t(c->x - p->x) * kSub;
-    const std::int64_t dx1 = -std::int64_t(a->y - c->y) * kSub, dy1 = std::int64_t(a->x - c->x) * kSub;
-    const std::int64_t dx2 = -std::int64_t(p->y - a->y) * kSub, dy2 = std::int64_t(p->x - a->x) * kSub;
-    double inv_area = 0.0;  // (computed at the first sample inside: most triangles have none)
+    detail::TriangleSamples ts;
+    if (!detail::triangle_samples(a, p, c, W, H, ts)) continue;
+    const double inv_area = 1.0 / static_cast<double>(ts.area);
     const double q0 = a->q, q1 = p->q, q2 = c->q;
     const std::int32_t fid = static_cast<std::int32_t>(f);
-    for (std::int32_t j = j0; j <= j1; ++j, row0 += dy0, row1 += dy1, row2 += dy2) {
-      std::int64_t w0 = row0, w1 = row1, w2 = row2;
-      for (std::int32_t i = i0; i <= i1; ++i, w0 += dx0, w1 += dx1, w2 += dx2) {
-        if ((w0 | w1 | w2) < 0) continue;
-        if (inv_area == 0.0) inv_area = 1.0 / static_cast<double>(area);
-        const float q = static_cast<float>((w0 * q0 + w1 * q1 + w2 * q2) * inv_area);
-        const std::size_t k = static_cast<std::size_t>(j) * W + static_cast<std::size_t>(i);
-        if (!(q > b.near[k])) continue;  // a tie keeps the face drawn first
-        b.near[k] = q;
-        b.id[k] = fid;
-      }
-    }
+    ts.for_each([&](std::int32_t i, std::int32_t j, std::int64_t w0, std::int64_t w1, std::int64_t w2) {
+      const float q = static_cast<float>((w0 * q0 + w1 * q1 + w2 * q2) * inv_area);
+      const std::size_t k = static_cast<std::size_t>(j) * W + static_cast<std::size_t>(i);
+      if (!(q > b.near[k])) return;  // a tie keeps the face drawn first
+      b.near[k] = q;
+      b.id[k] = fid;
+    });
   }
 }
 
