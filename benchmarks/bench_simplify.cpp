@@ -1,4 +1,5 @@
 // bench_simplify [DATA_DIR] [--weight W] [--no-big] [--only NAME] [--big-mesh FILE.om] [--big-out PREFIX]
+//                [--runs N]
 // (--only none: the speed part alone): saliency-guided simplification
 // (meshsal/simplify.h) against plain quadric decimation (W = 0) at the same face count.
 //
@@ -10,10 +11,11 @@
 // splits is meshsal's default map (the whole job of `meshsal`, which also guides), and on the gaze
 // meshes also the human fixation time (its `nan` vertices left out).
 // Speed: igea subdivided twice (√3, 1.21 M vertices) to 1 % of its faces, the decimation alone
-// (SimplifyResult::seconds, the map computed before), wall and CPU seconds; skipped with --no-big.
+// (SimplifyResult::seconds, the map computed before), wall and CPU seconds, medians of --runs N
+// (default 3); skipped with --no-big.
 // --big-mesh FILE.om: the subdivided mesh with its map is read from FILE when it exists, else made
 // and written there (the map of 1.2 M vertices takes minutes); --big-out PREFIX writes the results
-// to PREFIX_wW.om (to compare outputs across versions with cmp).
+// to PREFIX_wW.om (the first run's; to compare outputs across versions with cmp).
 // Prints Markdown tables. Without DATA_DIR (default ../shared/data) every part says it is skipped.
 #include "bench_common.h"
 
@@ -167,6 +169,7 @@ void bench_mesh(const std::string& name, const std::string& path, const std::str
 
 int main(int argc, char** argv) {
   std::string data = "../shared/data", only, big_mesh, big_out;
+  int runs = 3;
   double w = SimplifyOptions{}.saliency_weight;
   bool big = true;
   for (int i = 1; i < argc; ++i) {
@@ -176,6 +179,7 @@ int main(int argc, char** argv) {
     else if (a == "--only" && i + 1 < argc) only = argv[++i];
     else if (a == "--big-mesh" && i + 1 < argc) big_mesh = argv[++i];
     else if (a == "--big-out" && i + 1 < argc) big_out = argv[++i];
+    else if (a == "--runs" && i + 1 < argc) runs = std::max(1, std::atoi(argv[++i]));
     else data = a;
   }
   set_log_level(LogLevel::Warning);
@@ -232,19 +236,32 @@ int main(int argc, char** argv) {
     compute_map(m);
     if (!big_mesh.empty()) write_mesh(m, big_mesh);
   }
-  std::printf("\n| speed: mesh | vertices | faces | to | W | decimation wall s | decimation CPU s |\n|---|---|---|---|---|---|---|\n");
+  std::printf("\n| speed: mesh | vertices | faces | to | W | decimation wall s (median) | runs | CPU s (median) |\n"
+              "|---|---|---|---|---|---|---|---|\n");
   for (double weight : {w, 0.0}) {
-    Mesh c = m;
-    SimplifyOptions o;
-    o.ratio = 0.01;
-    o.saliency_weight = weight;
-    const double cpu0 = bench::cpu_seconds();
-    const SimplifyResult r = simplify(c, o);
-    const double cpu = bench::cpu_seconds() - cpu0;  // includes the output's rebuild (small)
-    std::printf("| igea, sqrt3 x2 | %zu | %d | %d | %g | %.2f | %.2f |\n", m.n_vertices(), r.input_faces,
-                r.output_faces, weight, r.seconds, cpu);
+    std::vector<double> wall, cpu;
+    SimplifyResult r;
+    for (int run = 0; run < runs; ++run) {
+      Mesh c = m;
+      SimplifyOptions o;
+      o.ratio = 0.01;
+      o.saliency_weight = weight;
+      const double cpu0 = bench::cpu_seconds();
+      r = simplify(c, o);
+      cpu.push_back(bench::cpu_seconds() - cpu0);  // includes the output's rebuild (small)
+      wall.push_back(r.seconds);
+      if (!big_out.empty() && run == 0)
+        write_mesh(c, big_out + "_w" + std::to_string(static_cast<int>(weight)) + ".om");
+    }
+    std::string all;
+    for (double t : wall) {
+      char b[32];
+      std::snprintf(b, sizeof b, "%s%.2f", all.empty() ? "" : " ", t);
+      all += b;
+    }
+    std::printf("| igea, sqrt3 x2 | %zu | %d | %d | %g | %.2f | %s | %.2f |\n", m.n_vertices(), r.input_faces,
+                r.output_faces, weight, bench::median(wall), all.c_str(), bench::median(cpu));
     std::fflush(stdout);
-    if (!big_out.empty()) write_mesh(c, big_out + "_w" + std::to_string(static_cast<int>(weight)) + ".om");
   }
   return 0;
 }

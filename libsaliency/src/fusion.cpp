@@ -288,10 +288,10 @@ const std::array<const char*, kFusionCues>& fusion_cue_names() {
 
 std::array<double, kFusionCues> default_fusion_weights() {
   // `meshsal-eval --dataset ../shared/data/gaze --train-fusion weights.txt` (ridge 1, the default;
-  // docs/evaluation.md), 2026-12-15
-  return {0.0602915, 0.063533, -0.0565835, -0.0239833,
-          0.0344891, -0.0533885, -0.0312236, -0.0673769,
-          0.0374223, 0.00915779, 0.0375432, 0.127585};
+  // docs/evaluation.md), 2026-12-17 (segments on 1500 supervertices, docs/segment.md)
+  return {0.060621, 0.0632859, -0.0598842, -0.0181918,
+          0.0342839, -0.0471387, -0.0350466, -0.0704374,
+          0.0387296, 0.00572625, 0.036768, 0.129335};
 }
 
 namespace {

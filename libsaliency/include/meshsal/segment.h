@@ -67,8 +67,8 @@ struct SegmentOptions {
   double concave_factor = 1.0;      ///< η multiplier on concave edges (> 1 cuts creases sooner)
   double diagonal_offset = 0.5;     ///< added to W's diagonal for the eigensolve (reference Ncut)
   SegmentMethod method = SegmentMethod::Auto;  ///< full-resolution or multilevel eigensolve
-  int multilevel_above = 4000;      ///< Auto: components with more vertices go multilevel
-  int supervertices = 2500;         ///< coarse-graph nodes of the multilevel scheme, over the mesh
+  int multilevel_above = 1500;      ///< Auto: components with more vertices go multilevel (docs/segment.md)
+  int supervertices = 1500;         ///< coarse-graph nodes of the multilevel scheme, over the mesh
   double crease_cost = 10.0;        ///< supervertex growth: edge cost length·(1 + c·(1 − w)) (0 = geodesic)
   int refine_passes = 8;            ///< maximum Ncut-decreasing boundary sweeps (0 = none)
   double min_fragment = 0.1;        ///< pieces below this × (area / segments) merge into a neighbour
