@@ -554,11 +554,25 @@ py::array_t<double> as_array(const std::vector<double>& x) {
 
 // ---- the stages --------------------------------------------------------------------------------
 
-/// Runs `work` on the mesh with the options of `app` parsed from `kwargs`, the GIL released and
-/// progress going to `progress`.
-template <class Work>
-void run_stage(MeshState& s, CLI::App& app, const cli::CommonOptions& common, const py::kwargs& kwargs,
-               const std::string& function, py::object progress, Work work) {
+// The `progress` keyword argument (a callable, or None when absent), taken out of kwargs.
+py::object pop_progress(py::kwargs& kwargs) {
+  if (!kwargs.contains("progress")) return py::none();
+  py::object p = kwargs["progress"];
+  PyDict_DelItemString(kwargs.ptr(), "progress");
+  return p;
+}
+
+// One stage as its executable runs it: `add` puts the stage's option groups on a CLI app named
+// after the executable, the keyword arguments (but `progress`) are parsed there with the common
+// ones, and `work` runs on the mesh without the GIL, describe's progress going to `progress`.
+template <class Add, class Work>
+void run_stage(MeshState& s, const char* executable, py::kwargs& kwargs, const std::string& function, Add add,
+               Work work) {
+  py::object progress = pop_progress(kwargs);
+  CLI::App app{"", executable};
+  cli::CommonOptions common;
+  add(app);
+  add_common(app, common);
   parse_kwargs(app, kwargs, function);
   ProgressBridge bridge(std::move(progress));
   {
@@ -571,66 +585,51 @@ void run_stage(MeshState& s, CLI::App& app, const cli::CommonOptions& common, co
   bridge.rethrow();
 }
 
-py::object pop_progress(py::kwargs& kwargs) {
-  if (!kwargs.contains("progress")) return py::none();
-  py::object p = kwargs["progress"];
-  PyDict_DelItemString(kwargs.ptr(), "progress");
-  return p;
-}
-
 py::dict stage_describe(const MeshPtr& s, py::kwargs kwargs) {
-  py::object progress = pop_progress(kwargs);
-  CLI::App app{"", "meshsal-describe"};
   DescribeOptions o;
-  cli::CommonOptions common;
-  cli::add_describe_options(app, o);
-  add_common(app, common);
-  run_stage(*s, app, common, kwargs, "describe", progress, [&](Mesh& m) { describe(m, o); });
+  run_stage(*s, "meshsal-describe", kwargs, "describe", [&](CLI::App& app) { cli::add_describe_options(app, o); },
+            [&](Mesh& m) { describe(m, o); });
   return json_record(s->mesh, "describe");
 }
 
 py::dict stage_segment(const MeshPtr& s, py::kwargs kwargs) {
-  py::object progress = pop_progress(kwargs);
-  CLI::App app{"", "meshsal-segment"};
   SegmentOptions o;
-  cli::CommonOptions common;
-  cli::add_segment_options(app, o);
-  add_common(app, common);
-  run_stage(*s, app, common, kwargs, "segment", progress, [&](Mesh& m) { segment(m, o); });
+  run_stage(*s, "meshsal-segment", kwargs, "segment", [&](CLI::App& app) { cli::add_segment_options(app, o); },
+            [&](Mesh& m) { segment(m, o); });
   return json_record(s->mesh, "segment");
 }
 
 py::dict stage_saliency(const MeshPtr& s, py::kwargs kwargs) {
-  py::object progress = pop_progress(kwargs);
-  CLI::App app{"", "meshsal-saliency"};
   SaliencyOptions o;
-  cli::CommonOptions common;
-  cli::add_saliency_options(app, o);
-  cli::add_up_option(&app, o.up);
-  add_common(app, common);
-  run_stage(*s, app, common, kwargs, "saliency", progress, [&](Mesh& m) { saliency(m, o); });
+  run_stage(
+      *s, "meshsal-saliency", kwargs, "saliency",
+      [&](CLI::App& app) {
+        cli::add_saliency_options(app, o);
+        cli::add_up_option(&app, o.up);
+      },
+      [&](Mesh& m) { saliency(m, o); });
   return json_record(s->mesh, "saliency");
 }
 
 /// As meshsal-smooth: the smooth stage, the fusion (unless preset="paper"), the height prior.
 py::dict stage_smooth(const MeshPtr& s, py::kwargs kwargs) {
-  py::object progress = pop_progress(kwargs);
-  CLI::App app{"", "meshsal-smooth"};
   SmoothOptions o;
   cli::PriorFlags prior;
   cli::FusionFlags fusion;
-  cli::CommonOptions common;
-  cli::add_smooth_options(app, o);
-  cli::add_fusion_options(app, fusion);
-  cli::add_prior_options(app, prior);
-  cli::add_up_option(&app, prior.up);
-  add_common(app, common);
-  run_stage(*s, app, common, kwargs, "smooth", progress, [&](Mesh& m) {
-    const FusionOptions f = fusion.resolved();
-    smooth(m, o);
-    if (fusion.enabled()) fuse(m, f);
-    if (prior.enabled()) height_prior(m, prior.options());
-  });
+  run_stage(
+      *s, "meshsal-smooth", kwargs, "smooth",
+      [&](CLI::App& app) {
+        cli::add_smooth_options(app, o);
+        cli::add_fusion_options(app, fusion);
+        cli::add_prior_options(app, prior);
+        cli::add_up_option(&app, prior.up);
+      },
+      [&](Mesh& m) {
+        const FusionOptions f = fusion.resolved();
+        smooth(m, o);
+        if (fusion.enabled()) fuse(m, f);
+        if (prior.enabled()) height_prior(m, prior.options());
+      });
   py::dict record = json_record(s->mesh, "smooth");
   if (fusion.enabled()) record["fusion"] = json_record(s->mesh, "fusion");
   if (prior.enabled()) record["prior"] = json_record(s->mesh, "prior");
