@@ -4,6 +4,7 @@
 
 #include <meshsal/mesh.h>
 
+#include <OpenMesh/Tools/Subdivider/Uniform/LoopT.hh>
 #include <OpenMesh/Tools/Subdivider/Uniform/Sqrt3T.hh>
 
 #include <sys/resource.h>
@@ -53,6 +54,20 @@ inline Mesh subdivided(Mesh mesh, int steps) {
   sqrt3.attach(mesh);
   sqrt3(static_cast<std::size_t>(steps));
   sqrt3.detach();
+  mesh.garbage_collection();
+  return mesh;
+}
+
+/// `steps` rounds of OpenMesh's Loop subdivision (vertices ~ x4 a round), as `make_meshes loop`:
+/// psb_361_vase three times gives 951 480 vertices, the million-vertex mesh of the issues' tables.
+inline Mesh loop_subdivided(Mesh mesh, int steps) {
+  mesh.request_vertex_status();
+  mesh.request_edge_status();
+  mesh.request_face_status();
+  OpenMesh::Subdivider::Uniform::LoopT<Mesh, double> loop;
+  loop.attach(mesh);
+  loop(static_cast<std::size_t>(steps));
+  loop.detach();
   mesh.garbage_collection();
   return mesh;
 }

@@ -1,7 +1,7 @@
 // bench_io: reading speed of meshsal's own readers (docs/robustness.md) against OpenMesh's, on a
-// ~1 M-vertex mesh: psb_361_vase subdivided three times with √3 (951 K vertices), carrying the
-// properties a saliency run writes (25 descriptor values, ids and maps a vertex, run records), so
-// that the `.om` is the size a stage hands the next.
+// large mesh: psb_361_vase subdivided with √3 (--rounds R, default 3: 401 K vertices; the docs'
+// figures use 4: 1.20 M), carrying the properties a saliency run writes (25 descriptor values,
+// ids and maps a vertex, run records), so that the `.om` is the size a stage hands the next.
 //   bench_io [--runs N] [--mesh PATH] [--rounds R] [--tmp DIR]
 // Prints, per format, the median wall time of N reads with meshsal::read_mesh (what every stage
 // does) and with OpenMesh's reader of the same bytes (OpenMesh::IO::read_mesh, what meshsal used

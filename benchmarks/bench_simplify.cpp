@@ -1,5 +1,5 @@
 // bench_simplify [DATA_DIR] [--weight W] [--no-big] [--only NAME] [--big-mesh FILE.om] [--big-out PREFIX]
-//                [--runs N]
+//                [--vase-mesh FILE.om] [--runs N]
 // (--only none: the speed part alone): saliency-guided simplification
 // (meshsal/simplify.h) against plain quadric decimation (W = 0) at the same face count.
 //
@@ -10,12 +10,17 @@
 // percentile, over the top 20 % of the vertices by a map and over the other 80 %. The map that
 // splits is meshsal's default map (the whole job of `meshsal`, which also guides), and on the gaze
 // meshes also the human fixation time (its `nan` vertices left out).
-// Speed: igea subdivided twice (√3, 1.21 M vertices) to 1 % of its faces, the decimation alone
-// (SimplifyResult::seconds, the map computed before), wall and CPU seconds, medians of --runs N
-// (default 3); skipped with --no-big.
-// --big-mesh FILE.om: the subdivided mesh with its map is read from FILE when it exists, else made
-// and written there (the map of 1.2 M vertices takes minutes); --big-out PREFIX writes the results
-// to PREFIX_wW.om (the first run's; to compare outputs across versions with cmp).
+// Speed: two meshes on either side of a million vertices, each to 1 % of its faces, the
+// decimation alone (SimplifyResult::seconds, the map computed before), wall and CPU seconds,
+// medians of --runs N (default 3), the weights' runs interleaved (W, 0, W, 0, ...) so that a slow
+// spell of the machine falls on both; skipped with --no-big:
+//  - psb_361_vase subdivided three times with Loop (951 K vertices: the million-vertex mesh of
+//    issue 18's table and benchmarks/report.sh's bars);
+//  - igea subdivided twice (√3, 1.21 M vertices).
+// --big-mesh FILE.om (igea) and --vase-mesh FILE.om: the subdivided mesh with its map is read from
+// FILE when it exists, else made and written there (the map of a million vertices takes a minute
+// or more); --big-out PREFIX writes igea's results to PREFIX_wW.om (the first run's; to compare
+// outputs across versions with cmp).
 // Prints Markdown tables. Without DATA_DIR (default ../shared/data) every part says it is skipped.
 #include "bench_common.h"
 
@@ -165,10 +170,61 @@ void bench_mesh(const std::string& name, const std::string& path, const std::str
   }
 }
 
+// The speed rows of one mesh: `source` subdivided `rounds` times (or read from `cache`, written
+// there when absent), to 1 % of its faces at W = `w` and W = 0, `runs` runs of each interleaved.
+void speed_rows(const char* label, const std::string& source, Mesh (*subdivide)(Mesh, int), int rounds,
+                const std::string& cache, const std::string& out_prefix, double w, int runs) {
+  if (!exists(source)) {
+    std::printf("SKIPPED: %s is absent: no speed figure for %s\n", source.c_str(), label);
+    return;
+  }
+  Mesh m;
+  if (!cache.empty() && exists(cache)) {
+    read_mesh(cache, m);
+  } else {
+    read_mesh(source, m);
+    m = subdivide(m, rounds);
+    props::remove(m, props::source_vertex);  // stale after subdividing: the mesh is its own file now
+    props::remove(m, props::source_vertex_count);
+    compute_map(m);
+    if (!cache.empty()) write_mesh(m, cache);
+  }
+  props::remove(m, props::source_vertex);
+  props::remove(m, props::source_vertex_count);
+  std::vector<double> weights{w};
+  if (w != 0.0) weights.push_back(0.0);
+  std::vector<std::vector<double>> wall(weights.size()), cpu(weights.size());
+  std::vector<SimplifyResult> r(weights.size());
+  for (int run = 0; run < runs; ++run)
+    for (std::size_t k = 0; k < weights.size(); ++k) {
+      Mesh c = m;
+      SimplifyOptions o;
+      o.ratio = 0.01;
+      o.saliency_weight = weights[k];
+      const double cpu0 = bench::cpu_seconds();
+      r[k] = simplify(c, o);
+      cpu[k].push_back(bench::cpu_seconds() - cpu0);  // includes the output's rebuild (small)
+      wall[k].push_back(r[k].seconds);
+      if (!out_prefix.empty() && run == 0)
+        write_mesh(c, out_prefix + "_w" + std::to_string(static_cast<int>(weights[k])) + ".om");
+    }
+  for (std::size_t k = 0; k < weights.size(); ++k) {
+    std::string all;
+    for (double t : wall[k]) {
+      char b[32];
+      std::snprintf(b, sizeof b, "%s%.2f", all.empty() ? "" : " ", t);
+      all += b;
+    }
+    std::printf("| %s | %zu | %d | %d | %g | %.2f | %s | %.2f |\n", label, m.n_vertices(), r[k].input_faces,
+                r[k].output_faces, weights[k], bench::median(wall[k]), all.c_str(), bench::median(cpu[k]));
+  }
+  std::fflush(stdout);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string data = "../shared/data", only, big_mesh, big_out;
+  std::string data = "../shared/data", only, big_mesh, big_out, vase_mesh;
   int runs = 3;
   double w = SimplifyOptions{}.saliency_weight;
   bool big = true;
@@ -179,6 +235,7 @@ int main(int argc, char** argv) {
     else if (a == "--only" && i + 1 < argc) only = argv[++i];
     else if (a == "--big-mesh" && i + 1 < argc) big_mesh = argv[++i];
     else if (a == "--big-out" && i + 1 < argc) big_out = argv[++i];
+    else if (a == "--vase-mesh" && i + 1 < argc) vase_mesh = argv[++i];
     else if (a == "--runs" && i + 1 < argc) runs = std::max(1, std::atoi(argv[++i]));
     else data = a;
   }
@@ -218,50 +275,9 @@ int main(int argc, char** argv) {
     }
   }
   if (!big) return 0;
-  const std::string igea = data + "/meshes/igea.off";
-  if (!exists(igea)) {
-    std::printf("SKIPPED: %s is absent: no speed figure\n", igea.c_str());
-    return 0;
-  }
-  Mesh m;
-  if (!big_mesh.empty() && exists(big_mesh)) {
-    read_mesh(big_mesh, m);
-    props::remove(m, props::source_vertex);
-    props::remove(m, props::source_vertex_count);
-  } else {
-    read_mesh(igea, m);
-    m = bench::subdivided(m, 2);
-    props::remove(m, props::source_vertex);  // stale after subdividing: the mesh is its own file now
-    props::remove(m, props::source_vertex_count);
-    compute_map(m);
-    if (!big_mesh.empty()) write_mesh(m, big_mesh);
-  }
   std::printf("\n| speed: mesh | vertices | faces | to | W | decimation wall s (median) | runs | CPU s (median) |\n"
               "|---|---|---|---|---|---|---|---|\n");
-  for (double weight : {w, 0.0}) {
-    std::vector<double> wall, cpu;
-    SimplifyResult r;
-    for (int run = 0; run < runs; ++run) {
-      Mesh c = m;
-      SimplifyOptions o;
-      o.ratio = 0.01;
-      o.saliency_weight = weight;
-      const double cpu0 = bench::cpu_seconds();
-      r = simplify(c, o);
-      cpu.push_back(bench::cpu_seconds() - cpu0);  // includes the output's rebuild (small)
-      wall.push_back(r.seconds);
-      if (!big_out.empty() && run == 0)
-        write_mesh(c, big_out + "_w" + std::to_string(static_cast<int>(weight)) + ".om");
-    }
-    std::string all;
-    for (double t : wall) {
-      char b[32];
-      std::snprintf(b, sizeof b, "%s%.2f", all.empty() ? "" : " ", t);
-      all += b;
-    }
-    std::printf("| igea, sqrt3 x2 | %zu | %d | %d | %g | %.2f | %s | %.2f |\n", m.n_vertices(), r.input_faces,
-                r.output_faces, weight, bench::median(wall), all.c_str(), bench::median(cpu));
-    std::fflush(stdout);
-  }
+  speed_rows("vase, Loop x3", data + "/meshes/psb_361_vase.off", bench::loop_subdivided, 3, vase_mesh, "", w, runs);
+  speed_rows("igea, sqrt3 x2", data + "/meshes/igea.off", bench::subdivided, 2, big_mesh, big_out, w, runs);
   return 0;
 }
