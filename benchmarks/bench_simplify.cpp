@@ -277,7 +277,8 @@ int main(int argc, char** argv) {
   if (!big) return 0;
   std::printf("\n| speed: mesh | vertices | faces | to | W | decimation wall s (median) | runs | CPU s (median) |\n"
               "|---|---|---|---|---|---|---|---|\n");
-  speed_rows("vase, Loop x3", data + "/meshes/psb_361_vase.off", bench::loop_subdivided, 3, vase_mesh, "", w, runs);
+  speed_rows("vase, Loop x3", data + "/meshes/psb_361_vase.off", bench::loop_subdivided, 3, vase_mesh, "", w,
+             runs);
   speed_rows("igea, sqrt3 x2", data + "/meshes/igea.off", bench::subdivided, 2, big_mesh, big_out, w, runs);
   return 0;
 }

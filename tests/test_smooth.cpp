@@ -8,6 +8,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <vector>
 
 using namespace meshsal;
 
@@ -148,4 +150,47 @@ TEST_CASE("smooth names the stage to run first and refuses bad options") {
   SmoothOptions bad;
   bad.spread = -1;
   CHECK_THROWS_AS(smooth(g, bad), OptionError);
+}
+
+TEST_CASE("the explicit steps give the bits of the plain rule, on a large mesh renumbered for speed") {
+  // explicit_smoothing renumbers meshes of 65536 vertices or more (and 8 steps or more) breadth
+  // first; the sums must stay those of the rule in the mesh's own order, bit for bit. An
+  // icosphere stores each level's new vertices after the old ones, so neighbours lie far apart.
+  const Mesh m = test::icosphere(7);  // 163 842 vertices
+  const int nv = static_cast<int>(m.n_vertices());
+  REQUIRE(nv >= 65536);
+  std::vector<double> s0(static_cast<std::size_t>(nv));
+  std::uint32_t state = 12345u;
+  for (double& x : s0) {
+    state = state * 1664525u + 1013904223u;
+    x = static_cast<double>(state >> 8) / 16777216.0;
+  }
+  // the rule, written plainly: own value, then the neighbours by increasing index
+  std::vector<std::vector<int>> ring(static_cast<std::size_t>(nv));
+  for (auto v : m.vertices()) {
+    for (auto u : m.vv_range(v)) ring[static_cast<std::size_t>(v.idx())].push_back(u.idx());
+    std::sort(ring[static_cast<std::size_t>(v.idx())].begin(), ring[static_cast<std::size_t>(v.idx())].end());
+  }
+  auto reference = [&](std::vector<double> s, int steps) {
+    std::vector<double> next(s.size());
+    for (int it = 0; it < steps; ++it) {
+      for (int i = 0; i < nv; ++i) {
+        double sum = s[static_cast<std::size_t>(i)];
+        for (int j : ring[static_cast<std::size_t>(i)]) sum += s[static_cast<std::size_t>(j)];
+        next[static_cast<std::size_t>(i)] = sum / static_cast<double>(1 + ring[static_cast<std::size_t>(i)].size());
+      }
+      s.swap(next);
+    }
+    return s;
+  };
+  for (int steps : {3, 12}) {  // below and above the renumbering's step threshold
+    CAPTURE(steps);
+    std::vector<double> s = s0;
+    explicit_smoothing(m, s, steps);
+    const std::vector<double> want = reference(s0, steps);
+    int differ = 0;
+    for (int i = 0; i < nv; ++i) differ += s[static_cast<std::size_t>(i)] != want[static_cast<std::size_t>(i)];
+    CHECK(differ == 0);
+    CHECK(s != s0);
+  }
 }

@@ -17,7 +17,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <deque>
 #include <fstream>
 #include <limits>
 #include <sstream>
@@ -241,20 +240,27 @@ std::vector<float> coarse_descriptors(const Mesh& mesh, const FusionOptions& o, 
   for (std::size_t i = 0; i < nv; i += stride) only[i] = 1;
   std::vector<float> z = zernike_descriptors(mesh, d, nullptr, &only);
   const std::size_t dim = z.size() / std::max<std::size_t>(nv, 1);
-  std::vector<int> from(nv, -1);
-  std::deque<int> queue;
-  std::size_t count = 0;
+  // the one-rings in circulation order (vv_range's), each vertex's own rows filled in parallel
+  const int n = static_cast<int>(nv);
+  std::vector<int> start(nv + 1, 0);
+  for (int i = 0; i < n; ++i) start[i + 1] = start[i] + static_cast<int>(mesh.valence(Mesh::VertexHandle(i)));
+  std::vector<int> ring(static_cast<std::size_t>(start[nv]));
+#pragma omp parallel for schedule(static, 4096)
+  for (int i = 0; i < n; ++i) {
+    int k = start[i];
+    for (auto u : mesh.vv_range(Mesh::VertexHandle(i))) ring[static_cast<std::size_t>(k++)] = u.idx();
+  }
+  std::vector<int> from(nv, -1), queue;  // first in, first out: queue[head..]
+  queue.reserve(nv);
   for (std::size_t i = 0; i < nv; ++i)
-    if (only[i]) from[i] = static_cast<int>(i), queue.push_back(static_cast<int>(i)), ++count;
-  *samples = count;
-  while (!queue.empty()) {
-    const int v = queue.front();
-    queue.pop_front();
-    for (auto u : mesh.vv_range(Mesh::VertexHandle(v)))
-      if (from[static_cast<std::size_t>(u.idx())] < 0) {
-        from[static_cast<std::size_t>(u.idx())] = from[static_cast<std::size_t>(v)];
-        queue.push_back(u.idx());
-      }
+    if (only[i]) from[i] = static_cast<int>(i), queue.push_back(static_cast<int>(i));
+  *samples = queue.size();
+  for (std::size_t head = 0; head < queue.size(); ++head) {
+    const int v = queue[head];
+    for (int k = start[v]; k < start[v + 1]; ++k) {
+      const auto u = static_cast<std::size_t>(ring[static_cast<std::size_t>(k)]);
+      if (from[u] < 0) from[u] = from[static_cast<std::size_t>(v)], queue.push_back(static_cast<int>(u));
+    }
   }
   for (std::size_t i = 0; i < nv; ++i)
     if (!only[i] && from[i] >= 0)
@@ -344,7 +350,8 @@ RawCues raw_cues(const Mesh& mesh, const FusionOptions& o) {
   if (n_patches == 0) throw InputError("fusion: meshsal.patch holds no patch");
   rc.vertex_steps = smoothing_iterations(double(in_patch) / double(n_patches), 1.0);
   std::vector<float> z(nv * dim, 0.0f);
-  for (std::size_t i = 0; i < nv; ++i) {
+#pragma omp parallel for schedule(static, 4096)
+  for (std::size_t i = 0; i < nv; ++i) {  // each vertex its own row
     const auto& zi = mesh.property(hz, Mesh::VertexHandle(static_cast<int>(i)));
     std::copy(zi.begin(), zi.begin() + static_cast<std::ptrdiff_t>(dim), z.begin() + static_cast<std::ptrdiff_t>(i * dim));
   }

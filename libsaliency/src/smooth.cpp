@@ -31,27 +31,72 @@ struct Neighbours {
 
 Neighbours neighbours(const Mesh& mesh, const std::vector<double>* halfedge_weight) {
   Neighbours nb;
-  const std::size_t nv = mesh.n_vertices();
-  nb.start.assign(nv + 1, 0);
+  const int nv = static_cast<int>(mesh.n_vertices());
+  nb.start.assign(static_cast<std::size_t>(nv) + 1, 0);
   for (auto v : mesh.vertices()) nb.start[v.idx() + 1] = nb.start[v.idx()] + static_cast<int>(mesh.valence(v));
   nb.vertex.resize(static_cast<std::size_t>(nb.start[nv]));
   nb.weight.resize(nb.vertex.size(), 1.0);
-  std::vector<std::pair<int, double>> ring;
-  for (auto v : mesh.vertices()) {
-    ring.clear();
-    for (auto h : mesh.voh_range(v)) {
-      double w = 1.0;
-      if (halfedge_weight) {
-        // the edge's weight: both halfedges' contributions (a sum of two is order independent)
-        w = (*halfedge_weight)[h.idx()] + (*halfedge_weight)[h.opp().idx()];
+  // each vertex fills its own rows: the same CSR for any thread count
+#pragma omp parallel
+  {
+    std::vector<std::pair<int, double>> ring;
+#pragma omp for schedule(static, 4096)
+    for (int i = 0; i < nv; ++i) {
+      const Mesh::VertexHandle v(i);
+      ring.clear();
+      for (auto h : mesh.voh_range(v)) {
+        double w = 1.0;
+        if (halfedge_weight) {
+          // the edge's weight: both halfedges' contributions (a sum of two is order independent)
+          w = (*halfedge_weight)[h.idx()] + (*halfedge_weight)[h.opp().idx()];
+        }
+        ring.emplace_back(h.to().idx(), w);
       }
-      ring.emplace_back(h.to().idx(), w);
+      std::sort(ring.begin(), ring.end());
+      for (std::size_t k = 0; k < ring.size(); ++k)
+        nb.vertex[nb.start[i] + k] = ring[k].first, nb.weight[nb.start[i] + k] = ring[k].second;
     }
-    std::sort(ring.begin(), ring.end());
-    for (std::size_t k = 0; k < ring.size(); ++k)
-      nb.vertex[nb.start[v.idx()] + k] = ring[k].first, nb.weight[nb.start[v.idx()] + k] = ring[k].second;
   }
   return nb;
+}
+
+// `iterations` averaging steps over the CSR rows start/vertex (s <- D^-1 (Adj + I) s): each row's
+// sum from its own value, then its neighbours in CSR order.
+void average_steps(const std::vector<int>& start, const std::vector<int>& vertex, std::vector<double>& s,
+                   int iterations) {
+  const int nv = static_cast<int>(s.size());
+  std::vector<double> next(s.size());
+  for (int it = 0; it < iterations; ++it) {
+#pragma omp parallel for schedule(static)
+    for (int i = 0; i < nv; ++i) {
+      double sum = s[i];
+      for (int k = start[i]; k < start[i + 1]; ++k) sum += s[vertex[k]];
+      next[i] = sum / (1 + start[i + 1] - start[i]);
+    }
+    s.swap(next);
+  }
+}
+
+// The vertices in breadth-first order over the CSR (from each unvisited vertex in index order,
+// neighbours in CSR order): new index -> vertex. Neighbours end up a front's width apart, so the
+// values a step reads stay in cache; a subdivided mesh stores them a level apart.
+std::vector<int> breadth_first_order(const std::vector<int>& start, const std::vector<int>& vertex) {
+  const int nv = static_cast<int>(start.size()) - 1;
+  std::vector<int> order;
+  order.reserve(static_cast<std::size_t>(nv));
+  std::vector<char> seen(static_cast<std::size_t>(nv), 0);
+  for (int root = 0; root < nv; ++root) {
+    if (seen[root]) continue;
+    seen[root] = 1;
+    std::size_t head = order.size();
+    order.push_back(root);
+    for (; head < order.size(); ++head) {
+      const int v = order[head];
+      for (int k = start[v]; k < start[v + 1]; ++k)
+        if (!seen[vertex[k]]) seen[vertex[k]] = 1, order.push_back(vertex[k]);
+    }
+  }
+  return order;
 }
 
 double clamped_cot(const Vec3& a, const Vec3& b) {
@@ -136,18 +181,30 @@ void implicit_smoothing(const Mesh& mesh, std::vector<double>& s, double t, Smoo
 }  // namespace
 
 void explicit_smoothing(const Mesh& mesh, std::vector<double>& s, int iterations) {
+  if (iterations <= 0) return;
   const Neighbours nb = neighbours(mesh, nullptr);
   const int nv = static_cast<int>(mesh.n_vertices());
-  std::vector<double> next(s.size());
-  for (int it = 0; it < iterations; ++it) {
-#pragma omp parallel for schedule(static)
-    for (int i = 0; i < nv; ++i) {
-      double sum = s[i];
-      for (int k = nb.start[i]; k < nb.start[i + 1]; ++k) sum += s[nb.vertex[k]];
-      next[i] = sum / (1 + nb.start[i + 1] - nb.start[i]);
-    }
-    s.swap(next);
+  // Large meshes take the steps renumbered breadth first (the renumbering costs about two steps):
+  // every row sums the same values in the same order, so the bits are those of the mesh's order.
+  constexpr int kRenumberVertices = 65536, kRenumberSteps = 8;
+  if (nv < kRenumberVertices || iterations < kRenumberSteps) {
+    average_steps(nb.start, nb.vertex, s, iterations);
+    return;
   }
+  const std::vector<int> order = breadth_first_order(nb.start, nb.vertex);
+  std::vector<int> rank(static_cast<std::size_t>(nv));
+  for (int j = 0; j < nv; ++j) rank[order[j]] = j;
+  std::vector<int> start(static_cast<std::size_t>(nv) + 1, 0), vertex(nb.vertex.size());
+  for (int j = 0; j < nv; ++j) start[j + 1] = start[j] + (nb.start[order[j] + 1] - nb.start[order[j]]);
+  std::vector<double> t(static_cast<std::size_t>(nv));
+#pragma omp parallel for schedule(static, 4096)
+  for (int j = 0; j < nv; ++j) {
+    const int i = order[j];
+    for (int k = nb.start[i], o = start[j]; k < nb.start[i + 1]; ++k, ++o) vertex[o] = rank[nb.vertex[k]];
+    t[j] = s[i];
+  }
+  average_steps(start, vertex, t, iterations);
+  for (int j = 0; j < nv; ++j) s[order[j]] = t[j];
 }
 
 int smoothing_iterations(double m, double spread) {
