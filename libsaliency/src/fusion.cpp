@@ -349,18 +349,24 @@ RawCues raw_cues(const Mesh& mesh, const FusionOptions& o) {
   }
   if (n_patches == 0) throw InputError("fusion: meshsal.patch holds no patch");
   rc.vertex_steps = smoothing_iterations(double(in_patch) / double(n_patches), 1.0);
-  std::vector<float> z(nv * dim, 0.0f);
-#pragma omp parallel for schedule(static, 4096)
-  for (std::size_t i = 0; i < nv; ++i) {  // each vertex its own row
-    const auto& zi = mesh.property(hz, Mesh::VertexHandle(static_cast<int>(i)));
-    std::copy(zi.begin(), zi.begin() + static_cast<std::ptrdiff_t>(dim), z.begin() + static_cast<std::ptrdiff_t>(i * dim));
-  }
   const std::vector<double> area = corner_areas(mesh);
   const auto ring2 = patch_rings(mesh, patch, n_patches, rc.ring1);
-  const std::vector<float> zc = coarse_descriptors(mesh, o, &rc.coarse_samples);
-  const std::size_t dim_c = zc.size() / std::max<std::size_t>(nv, 1);
-  const ScaleCues fine = scale_cues(z, dim, patch, n_patches, area, active, ring2);
-  const ScaleCues coarse = scale_cues(zc, dim_c, patch, n_patches, area, active, ring2);
+  // one descriptor matrix at a time (each is n_vertices x 25 floats: 215 MB at 2 M vertices)
+  ScaleCues coarse, fine;
+  {
+    const std::vector<float> zc = coarse_descriptors(mesh, o, &rc.coarse_samples);
+    const std::size_t dim_c = zc.size() / std::max<std::size_t>(nv, 1);
+    coarse = scale_cues(zc, dim_c, patch, n_patches, area, active, ring2);
+  }
+  {
+    std::vector<float> z(nv * dim, 0.0f);
+#pragma omp parallel for schedule(static, 4096)
+    for (std::size_t i = 0; i < nv; ++i) {  // each vertex its own row
+      const auto& zi = mesh.property(hz, Mesh::VertexHandle(static_cast<int>(i)));
+      std::copy(zi.begin(), zi.begin() + static_cast<std::ptrdiff_t>(dim), z.begin() + static_cast<std::ptrdiff_t>(i * dim));
+    }
+    fine = scale_cues(z, dim, patch, n_patches, area, active, ring2);
+  }
 
   const std::vector<double> H = mean_curvature(mesh);
   std::vector<double> absH(nv);

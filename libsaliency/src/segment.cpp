@@ -45,10 +45,17 @@ const char* method_name(SegmentMethod m) {
 }
 
 // Row-major n × dim copy of the descriptors (validate_descriptors has checked them).
-std::vector<float> descriptor_matrix(const Mesh& mesh, int& dim) {
+// The descriptors' length; throws when they are missing or empty.
+int descriptor_length(const Mesh& mesh) {
   const auto h = props::require(mesh, props::zernike, "segment");
-  dim = mesh.n_vertices() ? static_cast<int>(mesh.property(h, Mesh::VertexHandle(0)).size()) : 0;
+  const int dim = mesh.n_vertices() ? static_cast<int>(mesh.property(h, Mesh::VertexHandle(0)).size()) : 0;
   if (dim == 0) throw InputError("segment: meshsal.zernike is empty (run meshsal-describe again)");
+  return dim;
+}
+
+// The descriptors as one row-major matrix (n_vertices x dim).
+std::vector<float> descriptor_matrix(const Mesh& mesh, int dim) {
+  const auto h = props::require(mesh, props::zernike, "segment");
   std::vector<float> z(mesh.n_vertices() * static_cast<std::size_t>(dim));
   for (auto v : mesh.vertices()) {
     const std::vector<float>& d = mesh.property(h, v);
@@ -91,8 +98,7 @@ void label_isolated(const detail::VertexGraph& g, std::vector<int>& segment, std
 SegmentResult segment(Mesh& mesh, const SegmentOptions& o) {
   check_options(o);
   validate_stage_inputs(mesh, "segment");
-  int dim = 0;
-  const std::vector<float> z = descriptor_matrix(mesh, dim);
+  const int dim = descriptor_length(mesh);
   if (mesh.n_faces() == 0) throw InputError("segment: the mesh has no faces");
 
   SegmentResult result;
@@ -107,6 +113,8 @@ SegmentResult segment(Mesh& mesh, const SegmentOptions& o) {
   result.seconds_segments = timer.seconds();
 
   Timer patch_timer;
+  // made only now, so that it is not held through the Ncut solve (the stage's peak of memory)
+  const std::vector<float> z = descriptor_matrix(mesh, dim);
   std::vector<int> patch_id = detail::grow_patches(g, segment_id, info.count, z, dim, o, result.patches);
   label_isolated(g, segment_id, patch_id);
   result.seconds_patches = patch_timer.seconds();

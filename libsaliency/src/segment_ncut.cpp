@@ -249,6 +249,42 @@ std::vector<int> spectral_ncut(const SparseMatrix& W, int k) {
   return discretise(leading_eigenvectors(W, k));
 }
 
+// The coarse graph of one component: cell i's row sums, over its vertices v (in the order of
+// `vs`), o.diagonal_offset into (i, i) and each edge's weight into (i, cell of its end), in the
+// edges' order. These are the sums SparseMatrix::setFromTriplets makes of those triplets (each
+// entry's values in triplet order, from the first), gathered a row at a time, so that the
+// triplets of every vertex edge are not held at once (~16 bytes an edge: 420 MB at 2 M vertices).
+SparseMatrix coarse_graph(const VertexGraph& g, const std::vector<int>& vs, const std::vector<int>& cell,
+                          int n_cells, double diagonal_offset) {
+  std::vector<int> first(static_cast<std::size_t>(n_cells) + 1, 0), by_cell(vs.size());
+  for (int v : vs) ++first[static_cast<std::size_t>(cell[v]) + 1];
+  for (int i = 0; i < n_cells; ++i) first[i + 1] += first[i];
+  {
+    std::vector<int> next(first.begin(), first.end() - 1);
+    for (int v : vs) by_cell[static_cast<std::size_t>(next[cell[v]]++)] = v;  // stable: vs order
+  }
+  std::vector<double> sum(static_cast<std::size_t>(n_cells));
+  std::vector<int> seen(static_cast<std::size_t>(n_cells), -1), cols;
+  std::vector<Triplet> t;
+  for (int i = 0; i < n_cells; ++i) {
+    cols.clear();
+    auto add = [&](int j, double w) {
+      if (seen[j] != i) seen[j] = i, sum[j] = w, cols.push_back(j);
+      else sum[j] += w;
+    };
+    for (int k = first[i]; k < first[i + 1]; ++k) {
+      const int v = by_cell[static_cast<std::size_t>(k)];
+      add(i, diagonal_offset);
+      for (int e = g.start[v]; e < g.start[v + 1]; ++e) add(cell[g.adj[e]], g.weight[e]);
+    }
+    std::sort(cols.begin(), cols.end());
+    for (int j : cols) t.emplace_back(i, j, sum[j]);
+  }
+  SparseMatrix W(n_cells, n_cells);
+  W.setFromTriplets(t.begin(), t.end());
+  return W;
+}
+
 }  // namespace
 
 std::vector<int> ncut_segments(const VertexGraph& g, const SegmentOptions& o, SegmentsInfo& info) {
@@ -315,14 +351,7 @@ std::vector<int> ncut_segments(const VertexGraph& g, const SegmentOptions& o, Se
       const int coarse = std::min(comp_nodes[c], std::max(4 * kc, static_cast<int>(std::lround(share))));
       const std::vector<int> seeds = farthest_point_seeds(g, cell_cost, vs, component, c, coarse, dist, cell);
       info.coarse_nodes += static_cast<int>(seeds.size());
-      std::vector<Triplet> t;
-      t.reserve(static_cast<std::size_t>(g.start[vs.back() + 1] - g.start[vs.front()]) + vs.size());
-      for (int v : vs) {
-        t.emplace_back(cell[v], cell[v], o.diagonal_offset);
-        for (int e = g.start[v]; e < g.start[v + 1]; ++e) t.emplace_back(cell[v], cell[g.adj[e]], g.weight[e]);
-      }
-      SparseMatrix W(static_cast<int>(seeds.size()), static_cast<int>(seeds.size()));
-      W.setFromTriplets(t.begin(), t.end());
+      const SparseMatrix W = coarse_graph(g, vs, cell, static_cast<int>(seeds.size()), o.diagonal_offset);
       log_debug("segment: " + std::to_string(seeds.size()) + " supervertices (" +
                 std::to_string(timer.seconds()) + " s)");
       const std::vector<int> coarse_part = spectral_ncut(W, std::min<int>(kc, static_cast<int>(seeds.size())));
