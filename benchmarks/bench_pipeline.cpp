@@ -33,7 +33,8 @@ namespace {
 void bench_mesh(const std::string& name, const Mesh& input, int runs, const SaliencyOptions& so) {
   std::vector<double> t[6];
   for (int r = 0; r < runs; ++r) {
-    const auto times = bench::stage_times(input, so);
+    Mesh m = input;
+    const auto times = bench::stage_times(m, so);
     for (int k = 0; k < 6; ++k) t[k].push_back(times[k]);
   }
   std::printf("| %s | %zu | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %.0f |\n", name.c_str(), input.n_vertices(),

@@ -1,4 +1,4 @@
-// benchmarks/stage_times.h: the whole job on a copy of a mesh, each stage timed (wall seconds).
+// benchmarks/stage_times.h: the whole job on a mesh, each stage timed (wall seconds).
 #pragma once
 
 #include <meshsal/describe.h>
@@ -12,10 +12,11 @@
 
 namespace meshsal::bench {
 
-/// {describe, segment, saliency, smooth, fusion, total} seconds of one run on a copy of `input`
-/// (the default map: the fusion after the smooth stage, fusion.h).
-inline std::array<double, 6> stage_times(const Mesh& input, const SaliencyOptions& so) {
-  Mesh m = input;
+/// {describe, segment, saliency, smooth, fusion, total} seconds of one run on `m`, in place (the
+/// default map: the fusion after the smooth stage, fusion.h). Give it a copy to keep the input, or
+/// a mesh read for this run, so that the process holds one mesh (its peak is then the job's; an
+/// OpenMesh mesh has no move constructor, so std::move would copy).
+inline std::array<double, 6> stage_times(Mesh& m, const SaliencyOptions& so) {
   std::array<double, 6> t{};
   Timer total;
   Timer step;

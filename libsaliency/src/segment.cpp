@@ -44,7 +44,6 @@ const char* method_name(SegmentMethod m) {
   return "auto";
 }
 
-// Row-major n × dim copy of the descriptors (validate_descriptors has checked them).
 // The descriptors' length; throws when they are missing or empty.
 int descriptor_length(const Mesh& mesh) {
   const auto h = props::require(mesh, props::zernike, "segment");
@@ -53,7 +52,7 @@ int descriptor_length(const Mesh& mesh) {
   return dim;
 }
 
-// The descriptors as one row-major matrix (n_vertices x dim).
+// Row-major n × dim copy of the descriptors (validate_descriptors has checked them).
 std::vector<float> descriptor_matrix(const Mesh& mesh, int dim) {
   const auto h = props::require(mesh, props::zernike, "segment");
   std::vector<float> z(mesh.n_vertices() * static_cast<std::size_t>(dim));

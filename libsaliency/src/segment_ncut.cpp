@@ -250,7 +250,7 @@ std::vector<int> spectral_ncut(const SparseMatrix& W, int k) {
 }
 
 // The coarse graph of one component: cell i's row sums, over its vertices v (in the order of
-// `vs`), o.diagonal_offset into (i, i) and each edge's weight into (i, cell of its end), in the
+// `vs`), `diagonal_offset` into (i, i) and each edge's weight into (i, cell of its end), in the
 // edges' order. These are the sums SparseMatrix::setFromTriplets makes of those triplets (each
 // entry's values in triplet order, from the first), gathered a row at a time, so that the
 // triplets of every vertex edge are not held at once (~16 bytes an edge: 420 MB at 2 M vertices).
