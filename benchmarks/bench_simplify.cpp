@@ -189,6 +189,7 @@ void speed_rows(const char* label, const std::string& source, Mesh (*subdivide)(
     compute_map(m);
     if (!cache.empty()) write_mesh(m, cache);
   }
+  // the cached file carries the source ids the map's writing added: the mesh is its own file
   props::remove(m, props::source_vertex);
   props::remove(m, props::source_vertex_count);
   std::vector<double> weights{w};
