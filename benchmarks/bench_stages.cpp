@@ -4,8 +4,9 @@
 // cost grows with the square of the vertex count at its fixed relative scales), and the peak
 // resident memory of this process (getrusage ru_maxrss, so run one mesh per process, as
 // benchmarks/report.sh does). Every run reads the file afresh (not timed) and holds only that
-// mesh, so the peak is that of one whole job or one Lee 2005 run, whichever is larger, as for
-// `meshsal MESH OUT` (until 2026-12-17 the input stayed in memory beside each run's copy).
+// mesh, so the peak is about that of one whole job or one Lee 2005 run, whichever is larger, as
+// for `meshsal MESH OUT` (until 2026-12-17 the input stayed in memory beside each run's copy); the
+// heap earlier runs leave adds a little (igea Loop x1: 386 MiB over 3 runs, 358 MiB for one).
 // bench_pipeline runs a fixed list of meshes in one process (its peak is cumulative); this is the
 // per-file form the report's Table 1 and scaling series need.
 #include "bench_common.h"
