@@ -16,6 +16,7 @@
 #include <chrono>
 #include <cstdio>
 #include <exception>
+#include <utility>
 #include <vector>
 
 namespace meshsal::bench {
@@ -44,32 +45,31 @@ inline double peak_mib() {
   return u.ru_maxrss / 1024.0;
 }
 
-/// `steps` rounds of OpenMesh's √3 subdivision (vertices ~ x3 a round): igea (134 K) twice gives
-/// 1.21 M vertices, a real shape at a million-vertex size.
-inline Mesh subdivided(Mesh mesh, int steps) {
+/// `steps` rounds of one of OpenMesh's uniform subdivision schemes, statuses requested and the
+/// mesh garbage-collected after.
+template <class Scheme>
+Mesh subdivided_by(Mesh mesh, int steps) {
   mesh.request_vertex_status();
   mesh.request_edge_status();
   mesh.request_face_status();
-  OpenMesh::Subdivider::Uniform::Sqrt3T<Mesh, double> sqrt3;
-  sqrt3.attach(mesh);
-  sqrt3(static_cast<std::size_t>(steps));
-  sqrt3.detach();
+  Scheme scheme;
+  scheme.attach(mesh);
+  scheme(static_cast<std::size_t>(steps));
+  scheme.detach();
   mesh.garbage_collection();
   return mesh;
 }
 
-/// `steps` rounds of OpenMesh's Loop subdivision (vertices ~ x4 a round), as `make_meshes loop`:
+/// `steps` rounds of √3 subdivision (vertices ~ x3 a round): igea (134 K) twice gives 1.21 M
+/// vertices, a real shape at a million-vertex size.
+inline Mesh subdivided(Mesh mesh, int steps) {
+  return subdivided_by<OpenMesh::Subdivider::Uniform::Sqrt3T<Mesh, double>>(std::move(mesh), steps);
+}
+
+/// `steps` rounds of Loop subdivision (vertices ~ x4 a round), as `make_meshes loop`:
 /// psb_361_vase three times gives 951 480 vertices, the million-vertex mesh of the issues' tables.
 inline Mesh loop_subdivided(Mesh mesh, int steps) {
-  mesh.request_vertex_status();
-  mesh.request_edge_status();
-  mesh.request_face_status();
-  OpenMesh::Subdivider::Uniform::LoopT<Mesh, double> loop;
-  loop.attach(mesh);
-  loop(static_cast<std::size_t>(steps));
-  loop.detach();
-  mesh.garbage_collection();
-  return mesh;
+  return subdivided_by<OpenMesh::Subdivider::Uniform::LoopT<Mesh, double>>(std::move(mesh), steps);
 }
 
 /// Runs `work` in a child process and waits for it, so that the child's peak resident size

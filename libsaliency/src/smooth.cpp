@@ -21,9 +21,9 @@ namespace meshsal {
 
 namespace {
 
-// Each vertex's neighbours sorted by index, with a per-edge value (CSR). Sorting makes every sum
-// over a 1-ring independent of OpenMesh's halfedge layout, so a mesh read back from `.om` smooths
-// to the same bits as the one in memory.
+// Each vertex's neighbours sorted by index, with a per-edge value (CSR; the values only when the
+// caller gives halfedge weights). Sorting makes every sum over a 1-ring independent of OpenMesh's
+// halfedge layout, so a mesh read back from `.om` smooths to the same bits as the one in memory.
 struct Neighbours {
   std::vector<int> start, vertex;
   std::vector<double> weight;
@@ -35,7 +35,7 @@ Neighbours neighbours(const Mesh& mesh, const std::vector<double>* halfedge_weig
   nb.start.assign(static_cast<std::size_t>(nv) + 1, 0);
   for (auto v : mesh.vertices()) nb.start[v.idx() + 1] = nb.start[v.idx()] + static_cast<int>(mesh.valence(v));
   nb.vertex.resize(static_cast<std::size_t>(nb.start[nv]));
-  nb.weight.resize(nb.vertex.size(), 1.0);
+  if (halfedge_weight) nb.weight.resize(nb.vertex.size());  // the explicit rule needs none
   // each vertex fills its own rows: the same CSR for any thread count
 #pragma omp parallel
   {
@@ -53,8 +53,10 @@ Neighbours neighbours(const Mesh& mesh, const std::vector<double>* halfedge_weig
         ring.emplace_back(h.to().idx(), w);
       }
       std::sort(ring.begin(), ring.end());
-      for (std::size_t k = 0; k < ring.size(); ++k)
-        nb.vertex[nb.start[i] + k] = ring[k].first, nb.weight[nb.start[i] + k] = ring[k].second;
+      for (std::size_t k = 0; k < ring.size(); ++k) {
+        nb.vertex[nb.start[i] + k] = ring[k].first;
+        if (halfedge_weight) nb.weight[nb.start[i] + k] = ring[k].second;
+      }
     }
   }
   return nb;
