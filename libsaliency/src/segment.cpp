@@ -173,9 +173,10 @@ std::vector<int> geodesic_voronoi(const Mesh& mesh, int parts) {
   }
   // every component needs a seed of its own, or its vertices would stay unlabelled
   parts = std::max(parts, detail::connected_pieces(g, on_face, component));
-  std::vector<double> dist(g.n());
+  std::vector<detail::SeedNode> node = detail::seed_nodes(on_face);
+  detail::farthest_point_seeds(g, g.length, nodes, 0, parts, node);
   std::vector<int> nearest(g.n(), -1);
-  detail::farthest_point_seeds(g, g.length, nodes, on_face, 0, parts, dist, nearest);
+  for (int v : nodes) nearest[v] = node[v].nearest;
   return nearest;
 }
 

@@ -77,60 +77,91 @@ int connected_pieces(const VertexGraph& g, const std::vector<int>& label, std::v
   return count;
 }
 
+std::vector<SeedNode> seed_nodes(const std::vector<int>& region_of) {
+  std::vector<SeedNode> state(region_of.size());
+  for (std::size_t v = 0; v < region_of.size(); ++v) state[v].region = region_of[v];
+  return state;
+}
+
 std::vector<int> farthest_point_seeds(const VertexGraph& g, const std::vector<double>& edge_cost,
-                                      const std::vector<int>& nodes,
-                                      const std::vector<int>& region_of, int region, int count,
-                                      std::vector<double>& dist, std::vector<int>& nearest) {
+                                      const std::vector<int>& nodes, int region, int count,
+                                      std::vector<SeedNode>& node) {
   constexpr double inf = std::numeric_limits<double>::infinity();
   using Entry = std::pair<double, int>;
   std::vector<int> seeds;
   if (nodes.empty() || count <= 0) return seeds;
   count = std::min<int>(count, static_cast<int>(nodes.size()));
-  for (int v : nodes) dist[v] = inf, nearest[v] = -1;
+  for (int v : nodes) node[v].dist = inf, node[v].nearest = -1;
 
   // The next seed is the farthest node of the cell with the largest such distance. Each cell
   // keeps the nodes its growth settled (pruned of those taken by later seeds) and its farthest
   // node; only cells that lose their farthest node need a rescan. A heap of vertex distances
   // would instead pile up one stale entry per update, and popping those dominates on big meshes.
   std::vector<std::vector<int>> members;
-  std::vector<int> farthest_node, version;
+  std::vector<int> farthest_node, version, owned;  // owned[c]: the nodes whose nearest is c
   using CellEntry = std::tuple<double, int, int>;  // distance, cell, version
   std::priority_queue<CellEntry> cells;
   std::vector<int> dirty;
   std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> front;
-  // Dijkstra from s, lowering the distances that s improves (the incremental Voronoi update)
+  auto take = [&](int u, int index) {  // u's nearest seed becomes `index`
+    const int old = node[u].nearest;
+    if (index >= 0 && old != index) {
+      if (old >= 0) --owned[old];
+      ++owned[index];
+    }
+    node[u].nearest = index;
+  };
+  // Dijkstra from s, lowering the distances that s improves (the incremental Voronoi update).
+  // A cell's members are its nodes in the order its growth settled them, so by non-decreasing
+  // distance (the heap pops so, and a settled distance only changes when another seed takes the
+  // node); the ones taken later stay in the list until rescan prunes them.
   auto grow = [&](int s, int index) {
-    if (index >= 0 && nearest[s] >= 0) dirty.push_back(nearest[s]);  // s was its cell's farthest
-    dist[s] = 0;
-    nearest[s] = index;
+    if (index >= 0 && node[s].nearest >= 0) dirty.push_back(node[s].nearest);  // s was its cell's farthest
+    node[s].dist = 0;
+    take(s, index);
     front.emplace(0.0, s);
     while (!front.empty()) {
       const auto [d, v] = front.top();
       front.pop();
-      if (d > dist[v]) continue;
+      if (d > node[v].dist) continue;
       if (index >= 0) members[index].push_back(v);
       for (int k = g.start[v]; k < g.start[v + 1]; ++k) {
         const int u = g.adj[k];
         const double du = d + edge_cost[k];
-        if (region_of[u] == region && du < dist[u]) {
-          const int old = nearest[u];
+        if (node[u].region == region && du < node[u].dist) {
+          const int old = node[u].nearest;
           if (old >= 0 && old != index && farthest_node[old] == u) dirty.push_back(old);
-          dist[u] = du;
-          nearest[u] = index;
+          node[u].dist = du;
+          take(u, index);
           front.emplace(du, u);
         }
       }
     }
   };
+  // The cell's farthest node other than its seed: the first, in member order, of the nodes it
+  // still owns at the largest distance. As members are sorted by distance, that is found from
+  // the back: the taken members at the end are dropped for good (the cell never grows again), and
+  // the walk stops at the first owned member nearer than the farthest. The taken members further
+  // in are pruned when they outnumber the owned ones, which bounds the lists by 2n in all.
   auto rescan = [&](int c) {
     std::vector<int>& m = members[c];
-    m.erase(std::remove_if(m.begin(), m.end(), [&](int v) { return nearest[v] != c; }), m.end());
+    if (m.size() > 2 * static_cast<std::size_t>(owned[c]) + 64)
+      m.erase(std::remove_if(m.begin(), m.end(), [&](int v) { return node[v].nearest != c; }), m.end());
+    while (!m.empty() && node[m.back()].nearest != c) m.pop_back();
     int best = -1;
-    for (int v : m)
-      if (v != seeds[c] && (best < 0 || dist[v] > dist[best])) best = v;
+    if (!m.empty() && m.back() != seeds[c]) {  // the seed is the first member
+      best = m.back();
+      const double far = node[best].dist;
+      for (std::size_t i = m.size() - 1; i-- > 1;) {
+        const int v = m[i];
+        if (node[v].nearest != c) continue;
+        if (node[v].dist < far) break;
+        best = v;
+      }
+    }
     farthest_node[c] = best;
     ++version[c];
-    if (best >= 0) cells.emplace(dist[best], c, version[c]);
+    if (best >= 0) cells.emplace(node[best].dist, c, version[c]);
   };
   auto add_seed = [&](int s) {
     const int index = static_cast<int>(seeds.size());
@@ -138,6 +169,7 @@ std::vector<int> farthest_point_seeds(const VertexGraph& g, const std::vector<do
     members.emplace_back();
     farthest_node.push_back(-1);
     version.push_back(0);
+    owned.push_back(0);
     dirty.clear();
     grow(s, index);
     std::sort(dirty.begin(), dirty.end());
@@ -150,13 +182,13 @@ std::vector<int> farthest_point_seeds(const VertexGraph& g, const std::vector<do
   grow(nodes[0], -1);
   int first = nodes[0];
   for (int v : nodes)
-    if (dist[v] > dist[first] && dist[v] < inf) first = v;
-  for (int v : nodes) dist[v] = inf, nearest[v] = -1;
+    if (node[v].dist > node[first].dist && node[v].dist < inf) first = v;
+  for (int v : nodes) node[v].dist = inf, node[v].nearest = -1;
 
   add_seed(first);
   std::size_t unreached = 0;  // nodes not reached yet (another component) come first
   while (static_cast<int>(seeds.size()) < count) {
-    while (unreached < nodes.size() && dist[nodes[unreached]] < inf) ++unreached;
+    while (unreached < nodes.size() && node[nodes[unreached]].dist < inf) ++unreached;
     int next = unreached < nodes.size() ? nodes[unreached] : -1;
     while (next < 0 && !cells.empty()) {
       const auto [d, c, ver] = cells.top();

@@ -29,16 +29,27 @@ VertexGraph build_vertex_graph(const Mesh& mesh, const SegmentOptions& options);
 /// the number of pieces.
 int connected_pieces(const VertexGraph& g, const std::vector<int>& label, std::vector<int>& piece);
 
+/// What farthest_point_seeds keeps per vertex, together so that relaxing an edge reads one
+/// cache line: the vertex's region, and on return its distance to the nearest seed and that
+/// seed's index.
+struct SeedNode {
+  double dist = 0;
+  int nearest = -1;
+  int region = -1;
+};
+
+/// One SeedNode per vertex, with region = region_of[v].
+std::vector<SeedNode> seed_nodes(const std::vector<int>& region_of);
+
 /// Geodesic farthest-point sampling over `nodes` (sorted vertex ids, all with
-/// region_of[v] == region; paths stay inside the region). Returns min(count, |nodes|) seeds, the
-/// first being the node farthest from nodes[0]. On return, for every node, dist[v] is its
-/// edge-path distance to the nearest seed and nearest[v] that seed's index in the result: the
-/// geodesic Voronoi partition. dist and nearest are indexed by vertex; only nodes are touched,
-/// so calls on disjoint regions may run concurrently.
+/// node[v].region == region; paths stay inside the region). Returns min(count, |nodes|) seeds,
+/// the first being the node farthest from nodes[0]. On return, for every node, node[v].dist is
+/// its edge-path distance to the nearest seed and node[v].nearest that seed's index in the
+/// result: the geodesic Voronoi partition. Only the nodes' entries are written, so calls on
+/// disjoint regions may run concurrently on one array.
 std::vector<int> farthest_point_seeds(const VertexGraph& g, const std::vector<double>& edge_cost,
-                                      const std::vector<int>& nodes,
-                                      const std::vector<int>& region_of, int region, int count,
-                                      std::vector<double>& dist, std::vector<int>& nearest);
+                                      const std::vector<int>& nodes, int region, int count,
+                                      std::vector<SeedNode>& node);
 
 /// Ncut of a partition (labels ≥ 0 on every non-isolated vertex) on g's weights.
 double ncut_of(const VertexGraph& g, const std::vector<int>& label);

@@ -336,7 +336,7 @@ std::vector<int> ncut_segments(const VertexGraph& g, const SegmentOptions& o, Se
   for (std::size_t e = 0; e < g.adj.size(); ++e)
     cell_cost[e] = g.length[e] * (1 + o.crease_cost * (1 - g.weight[e]));
   std::vector<int> label(n, -1), local(n, -1);
-  std::vector<double> dist(n);
+  std::vector<SeedNode> node;  // made for the first multilevel component
   std::vector<int> cell(n);
   int offset = 0;
   for (int c = 0; c < n_components; ++c) {
@@ -349,7 +349,9 @@ std::vector<int> ncut_segments(const VertexGraph& g, const SegmentOptions& o, Se
       // supervertices: this component's share of the coarse nodes, at least 4 per segment
       const double share = static_cast<double>(o.supervertices) * comp_nodes[c] / nodes;
       const int coarse = std::min(comp_nodes[c], std::max(4 * kc, static_cast<int>(std::lround(share))));
-      const std::vector<int> seeds = farthest_point_seeds(g, cell_cost, vs, component, c, coarse, dist, cell);
+      if (node.empty()) node = seed_nodes(component);
+      const std::vector<int> seeds = farthest_point_seeds(g, cell_cost, vs, c, coarse, node);
+      for (int v : vs) cell[v] = node[v].nearest;
       info.coarse_nodes += static_cast<int>(seeds.size());
       const SparseMatrix W = coarse_graph(g, vs, cell, static_cast<int>(seeds.size()), o.diagonal_offset);
       log_debug("segment: " + std::to_string(seeds.size()) + " supervertices (" +

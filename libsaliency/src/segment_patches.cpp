@@ -38,14 +38,20 @@ double median_descriptor_gradient(const VertexGraph& g, const std::vector<float>
   return *mid;
 }
 
+// A vertex's distance to a patch's descriptor, kept while the patch grows into it from several
+// of its neighbours (the patch descriptors change between growths: `patch` -1 is reset).
+struct DescriptorCache {
+  double distance = 0;
+  int patch = -1;
+};
+
 // The patches of one segment (its `members`, sorted). Writes each member's patch index within
-// the segment to `local`; `key` is scratch. Touches only the members, so segments can run in
-// parallel on shared arrays.
-void segment_patches(const VertexGraph& g, const std::vector<int>& segment, int s,
-                     const std::vector<int>& members, int count, const std::vector<float>& z,
-                     int dim, double alpha, int iterations, std::vector<double>& key,
-                     std::vector<int>& nearest, std::vector<int>& local) {
-  std::vector<int> centre = farthest_point_seeds(g, g.length, members, segment, s, count, key, nearest);
+// the segment to node[v].nearest; node[v].dist and cache are scratch (node[v].region is the
+// vertex's segment). Touches only the members, so segments can run in parallel on shared arrays.
+void segment_patches(const VertexGraph& g, int s, const std::vector<int>& members, int count,
+                     const std::vector<float>& z, int dim, double alpha, int iterations,
+                     std::vector<SeedNode>& node, std::vector<DescriptorCache>& cache) {
+  std::vector<int> centre = farthest_point_seeds(g, g.length, members, s, count, node);
   const int n_patches = static_cast<int>(centre.size());
   std::vector<double> zc(static_cast<std::size_t>(n_patches) * dim);
   for (int p = 0; p < n_patches; ++p)
@@ -53,38 +59,46 @@ void segment_patches(const VertexGraph& g, const std::vector<int>& segment, int 
       zc[static_cast<std::size_t>(p) * dim + c] = z[static_cast<std::size_t>(centre[p]) * dim + c];
 
   auto descriptor_distance = [&](int v, int p) {
+    DescriptorCache& c = cache[static_cast<std::size_t>(v)];
+    if (c.patch == p) return c.distance;
     double d2 = 0;
-    for (int c = 0; c < dim; ++c) {
-      const double d = z[static_cast<std::size_t>(v) * dim + c] - zc[static_cast<std::size_t>(p) * dim + c];
+    for (int k = 0; k < dim; ++k) {
+      const double d = z[static_cast<std::size_t>(v) * dim + k] - zc[static_cast<std::size_t>(p) * dim + k];
       d2 += d * d;
     }
-    return std::sqrt(d2);
+    c.patch = p;
+    return c.distance = std::sqrt(d2);
   };
-  // (key, geodesic distance, vertex, patch), smallest key first
+  // (key, geodesic distance, vertex, patch), smallest key first; a vertex's key is node.dist, its
+  // patch node.nearest (-1 until it joins one)
   using Entry = std::tuple<double, double, int, int>;
   std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> front;
   auto relax = [&](int v, double geodesic, int p) {
     for (int e = g.start[v]; e < g.start[v + 1]; ++e) {
       const int u = g.adj[e];
-      if (segment[u] != s || local[u] >= 0) continue;
+      SeedNode& nu = node[static_cast<std::size_t>(u)];
+      if (nu.region != s || nu.nearest >= 0) continue;
       const double gu = geodesic + g.length[e];
       const double du = alpha > 0 ? alpha * descriptor_distance(u, p) : 0.0;
       const double k = std::sqrt(gu * gu + du * du);
-      if (k < key[u]) key[u] = k, front.emplace(k, gu, u, p);
+      if (k < nu.dist) nu.dist = k, front.emplace(k, gu, u, p);
     }
   };
   // Each vertex joins the patch whose growth reaches it with the smallest key. The centres are
   // fixed first, so no patch is empty, and a vertex only joins from an adjacent member: patches
   // are connected.
   auto grow = [&] {
-    for (int v : members) key[v] = std::numeric_limits<double>::infinity(), local[v] = -1;
-    for (int p = 0; p < n_patches; ++p) local[centre[p]] = p;
+    for (int v : members) {
+      node[v].dist = std::numeric_limits<double>::infinity(), node[v].nearest = -1;
+      cache[static_cast<std::size_t>(v)].patch = -1;
+    }
+    for (int p = 0; p < n_patches; ++p) node[centre[p]].nearest = p;
     for (int p = 0; p < n_patches; ++p) relax(centre[p], 0.0, p);
     while (!front.empty()) {
       const auto [k, geodesic, v, p] = front.top();
       front.pop();
-      if (local[v] >= 0) continue;
-      local[v] = p;
+      if (node[v].nearest >= 0) continue;
+      node[v].nearest = p;
       relax(v, geodesic, p);
     }
   };
@@ -101,7 +115,7 @@ void segment_patches(const VertexGraph& g, const std::vector<int>& segment, int 
     std::fill(zc.begin(), zc.end(), 0.0);
     std::vector<int> size(n_patches, 0);
     for (int v : members) {
-      const int p = local[v];
+      const int p = node[v].nearest;
       const double w = g.area[v] > 0 ? g.area[v] : 1e-300;  // zero-area vertices still count
       weight[p] += w;
       centroid[p] += w * g.point[v];
@@ -114,7 +128,7 @@ void segment_patches(const VertexGraph& g, const std::vector<int>& segment, int 
     }
     std::fill(best.begin(), best.end(), std::numeric_limits<double>::infinity());
     for (int v : members) {
-      const int p = local[v];
+      const int p = node[v].nearest;
       const double d = (g.point[v] - centroid[p]).sqrnorm();
       if (d < best[p]) best[p] = d, centre[p] = v;
     }
@@ -152,17 +166,16 @@ std::vector<int> grow_patches(const VertexGraph& g, const std::vector<int>& segm
 
   const double gradient = median_descriptor_gradient(g, z, dim);
   const double alpha = gradient > 0 ? o.descriptor_weight / gradient : 0.0;
-  std::vector<double> key(n);
-  std::vector<int> nearest(n), local(n, -1);
+  std::vector<SeedNode> node = seed_nodes(segment);
+  std::vector<DescriptorCache> cache(static_cast<std::size_t>(n));
   // segments are independent and each is computed sequentially: the same ids for any thread count
 #pragma omp parallel for schedule(dynamic, 1)
   for (int s = 0; s < n_segments; ++s)
-    segment_patches(g, segment, s, members[s], per_segment[s], z, dim, alpha, o.patch_iterations,
-                    key, nearest, local);
+    segment_patches(g, s, members[s], per_segment[s], z, dim, alpha, o.patch_iterations, node, cache);
 
   std::vector<int> patch(n, -1);
   for (int v = 0; v < n; ++v)
-    if (segment[v] >= 0) patch[v] = offset[segment[v]] + local[v];
+    if (segment[v] >= 0) patch[v] = offset[segment[v]] + node[v].nearest;
   return patch;
 }
 
