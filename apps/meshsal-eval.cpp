@@ -638,7 +638,8 @@ void run_cv(const CvInput& in, const CrossValidationOptions& co, const std::stri
 
 /// --train-fusion: weights on every mesh (written to `out`), and with `folds` their CV.
 void run_train_fusion(const std::vector<GazeItem>& gaze, const MethodSettings& ms, const EvaluationOptions& eo,
-                      std::size_t folds, double ridge, const std::string& out) {
+                      std::size_t folds, double ridge, const std::vector<std::string>& without,
+                      const std::string& out) {
   if (ms.method != SaliencyMethod::Meshsal) throw OptionError("--train-fusion fits the meshsal method's fusion");
   if (folds == 1 || folds > gaze.size())
     throw OptionError("--folds " + std::to_string(folds) + ": must be between 2 and the " +
@@ -651,7 +652,7 @@ void run_train_fusion(const std::vector<GazeItem>& gaze, const MethodSettings& m
   auto fit = [&](const std::vector<std::size_t>& idx) {
     std::vector<std::vector<double>> X, y;
     for (std::size_t i : idx) X.push_back(samples[i].cues), y.push_back(samples[i].ground_truth);
-    return train_fusion(X, y, ridge);
+    return train_fusion(X, y, ridge, without);
   };
   std::vector<std::size_t> all(samples.size());
   for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
@@ -725,6 +726,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> only;
   std::size_t folds = 0;
   std::string train;
+  std::vector<std::string> train_without;
   double ridge = 1.0;
   cli::CommonOptions common;
   Settings s;
@@ -773,6 +775,10 @@ int main(int argc, char** argv) {
   app.add_option("--ridge", ridge, "--train-fusion: ridge added to the normal equations")
       ->capture_default_str()
       ->check(cli::non_negative());
+  app.add_option("--train-without", train_without,
+                 "--train-fusion: leave these cues out of the fit (weight 0), e.g. spread_curvature "
+                 "for the built-in weights (fusion.h)")
+      ->delimiter(',');
   add_stage_options(app, s);
   cli::add_common_options(app, common);
   return cli::run(app, argc, argv, [&] {
@@ -781,6 +787,7 @@ int main(int argc, char** argv) {
     const MethodSettings ms = method_settings(s, salt);
     const bool cv = (folds > 0 && train.empty()) || !candidates.empty();
     if (!featurepoints.empty() != !meshes_dir.empty()) throw OptionError("--featurepoints and --meshes go together");
+    if (!train_without.empty() && train.empty()) throw OptionError("--train-without goes with --train-fusion");
     if (!dataset.empty() || !featurepoints.empty() || cv || !train.empty()) {
       if (!map_path.empty() || !gt_path.empty()) throw OptionError("--dataset and --featurepoints take no MAP or GT");
       // Dataset mode shows its per-mesh progress unless --quiet.
@@ -788,7 +795,7 @@ int main(int argc, char** argv) {
       if (!train.empty()) {
         if (dataset.empty() || !candidates.empty() || !featurepoints.empty() || eo.diagnose)
           throw OptionError("--train-fusion takes --dataset (and --folds for its cross-validation), nothing else");
-        run_train_fusion(gaze_dataset(dataset, only), ms, eo, folds, ridge, train);
+        run_train_fusion(gaze_dataset(dataset, only), ms, eo, folds, ridge, train_without, train);
         return;
       }
       if (cv) {

@@ -175,6 +175,14 @@ TEST_CASE("weights files: a round trip, and one-line refusals") {
   CHECK(read_fusion_weights(path) != default_fusion_weights());
   write_text(path, "curvature 1\n");
   CHECK_THROWS_WITH(read_fusion_weights(path), Catch::Contains("no weight for cue 'log_curvature'"));
+  {  // a file from before spread_curvature (the last cue) names the other twelve: it gets 0
+    std::string old;
+    for (int k = 0; k + 1 < kFusionCues; ++k) old += std::string(fusion_cue_names()[std::size_t(k)]) + " 0.5\n";
+    write_text(path, old);
+    const auto r = read_fusion_weights(path);
+    CHECK(r[0] == 0.5);
+    CHECK(r[kFusionCues - 1] == 0.0);
+  }
   write_text(path, "curvature 1\ncurvature 2\n");
   CHECK_THROWS_WITH(read_fusion_weights(path), Catch::Contains("given twice"));
   write_text(path, "height 1\n");
@@ -218,4 +226,71 @@ TEST_CASE("the fused map has the same bits for any thread count, and a component
   CHECK(c1 == c2);
   CHECK(r1.coarse_samples == (n + stride - 1) / stride + (n - n0));  // the far copy's own
   for (double x : c1) REQUIRE(std::isfinite(x));
+}
+
+TEST_CASE("curvature_spread: the kurtosis of |H| in closed form, and cue 12 is cue 0 scaled by it") {
+  // a two-point |H| (1 on a share p of the area, 0 elsewhere) has kurtosis 1 / (p (1 − p)) − 3
+  const std::size_t n = 1000;
+  std::vector<double> h(n, 0.0), area(n, 1.0);
+  std::vector<char> active(n, 1);
+  for (std::size_t i = 0; i < 100; ++i) h[i] = 1.0;
+  auto expect = [](double p) {
+    const double k = 1.0 / (p * (1.0 - p)) - 3.0;
+    return 1.0 / (1.0 + (k / 10.0) * (k / 10.0));
+  };
+  CHECK(curvature_spread(h, area, active) == Approx(expect(0.1)).epsilon(1e-12));
+  for (std::size_t i = 0; i < 100; ++i) area[i] = 2.0;  // area-weighted: p = 0.2 / 1.1
+  CHECK(curvature_spread(h, area, active) == Approx(expect(0.2 / 1.1)).epsilon(1e-12));
+  // inactive vertices do not count; scale does not matter
+  std::vector<double> h3 = h;
+  for (double& x : h3) x *= 1e3;
+  h3.push_back(1e9), area.push_back(5.0), active.push_back(0);
+  CHECK(curvature_spread(h3, area, active) == Approx(expect(0.2 / 1.1)).epsilon(1e-12));
+  // curvature in a few spots: kurtosis ~ 1/p, so the spread goes to 0
+  std::vector<double> spot(n, 0.0);
+  spot[0] = 1.0;
+  area.assign(n, 1.0), active.assign(n, 1);
+  CHECK(curvature_spread(spot, area, active) < 1e-3);
+  CHECK(curvature_spread(std::vector<double>(n, 0.25), area, active) == 0.0);  // constant
+  CHECK_THROWS_AS(curvature_spread(spot, std::vector<double>(3, 1.0), active), InputError);
+
+  Mesh m = chained_dumbbell();
+  const std::vector<double> cues = fusion_cues(m);
+  double ratio = std::nan(""), largest = 0;
+  for (std::size_t i = 0; i < m.n_vertices(); ++i) {
+    const double c0 = cues[i * kFusionCues], c12 = cues[i * kFusionCues + 12];
+    largest = std::max(largest, std::abs(c0));
+    if (std::abs(c0) > 0.5) {
+      if (std::isnan(ratio)) ratio = c12 / c0;
+      CHECK(c12 / c0 == Approx(ratio).epsilon(1e-12));  // one factor for the whole mesh
+    }
+  }
+  CHECK(largest > 0.5);
+  CHECK(ratio > 0.0);
+  CHECK(ratio < 1.0);
+  CHECK(default_fusion_weights()[12] == 0.0);  // the built-in map does not use it
+}
+
+TEST_CASE("training can hold cues at 0: the others are fitted as without those columns") {
+  std::mt19937 rng(11);
+  std::normal_distribution<double> g;
+  std::vector<std::vector<double>> X, y;
+  for (int m = 0; m < 2; ++m) {
+    const std::size_t n = 3000;
+    std::vector<double> x(n * kFusionCues), t(n);
+    for (double& v : x) v = g(rng);
+    for (std::size_t i = 0; i < n; ++i) t[i] = x[i * kFusionCues] + x[i * kFusionCues + 12];
+    X.push_back(x), y.push_back(t);
+  }
+  const auto all = train_fusion(X, y, 1.0);
+  CHECK(all[12] == Approx(all[0]).epsilon(0.05));
+  const auto held = train_fusion(X, y, 1.0, {"spread_curvature"});
+  CHECK(held[12] == 0.0);
+  // the same fit as on cue matrices whose column 12 is zero
+  std::vector<std::vector<double>> Z = X;
+  for (auto& z : Z)
+    for (std::size_t i = 12; i < z.size(); i += kFusionCues) z[i] = 0.0;
+  const auto zeroed = train_fusion(Z, y, 1.0);
+  for (int k = 0; k < 12; ++k) CHECK(held[std::size_t(k)] == Approx(zeroed[std::size_t(k)]).margin(1e-12));
+  CHECK_THROWS_AS(train_fusion(X, y, 1.0, {"height"}), OptionError);
 }

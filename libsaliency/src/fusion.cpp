@@ -288,23 +288,48 @@ const std::array<const char*, kFusionCues>& fusion_cue_names() {
   static const std::array<const char*, kFusionCues> names{
       "curvature",         "log_curvature",     "chain",             "foreground",
       "distance",          "rarity",            "global_contrast",   "local_contrast",
-      "coarse_distance",   "coarse_rarity",     "coarse_global_contrast", "coarse_local_contrast"};
+      "coarse_distance",   "coarse_rarity",     "coarse_global_contrast", "coarse_local_contrast",
+      "spread_curvature"};
   return names;
 }
 
 std::array<double, kFusionCues> default_fusion_weights() {
-  // `meshsal-eval --dataset ../shared/data/gaze --train-fusion weights.txt` (ridge 1, the default;
-  // docs/evaluation.md), 2026-12-17 (segments on 1500 supervertices, docs/segment.md)
+  // `meshsal-eval --dataset ../shared/data/gaze --train-fusion weights.txt --train-without
+  // spread_curvature` (ridge 1, the default; docs/evaluation.md), 2026-12-17 (segments on 1500
+  // supervertices, docs/segment.md). spread_curvature stays at 0: fitted, it raises the gaze
+  // figures and lowers the feature points' (docs/evaluation.md), so the protocol does not choose it.
   return {0.060621, 0.0632859, -0.0598842, -0.0181918,
           0.0342839, -0.0471387, -0.0350466, -0.0704374,
-          0.0387296, 0.00572625, 0.036768, 0.129335};
+          0.0387296, 0.00572625, 0.036768, 0.129335, 0.0};
+}
+
+double curvature_spread(const std::vector<double>& abs_h, const std::vector<double>& area,
+                        const std::vector<char>& active) {
+  if (area.size() != abs_h.size() || active.size() != abs_h.size())
+    throw InputError("curvature_spread: |H|, areas and the active flags differ in length");
+  constexpr double kSpreadKurtosis = 10.0;
+  double w = 0, m1 = 0;
+  for (std::size_t i = 0; i < abs_h.size(); ++i)
+    if (active[i]) w += area[i], m1 += area[i] * abs_h[i];
+  if (!(w > 0)) return 0.0;
+  m1 /= w;
+  double m2 = 0, m4 = 0;
+  for (std::size_t i = 0; i < abs_h.size(); ++i)
+    if (active[i]) {
+      const double d2 = (abs_h[i] - m1) * (abs_h[i] - m1);
+      m2 += area[i] * d2, m4 += area[i] * d2 * d2;
+    }
+  m2 /= w, m4 /= w;
+  if (!(m2 > 1e-24 * m1 * m1) || !std::isfinite(m4)) return 0.0;  // constant, up to rounding
+  const double kurtosis = m4 / (m2 * m2);
+  return 1.0 / (1.0 + (kurtosis / kSpreadKurtosis) * (kurtosis / kSpreadKurtosis));
 }
 
 namespace {
 
 // The patch-level cues (foreground and the six contrasts) are smoothed; the others are not.
 constexpr std::array<bool, kFusionCues> kPatchCue{false, false, false, true,  false, true,
-                                                  true,  true,  false, true,  true,  true};
+                                                  true,  true,  false, true,  true,  true, false};
 constexpr int kPatchSteps = 3;  // averaging steps over the patch graph
 
 // Every cue z-scored over the vertices in a face (columns), the patch cues not yet smoothed,
@@ -402,6 +427,9 @@ RawCues raw_cues(const Mesh& mesh, const FusionOptions& o) {
     cue[11][i] = per_patch(coarse.local, i);
   }
   for (auto& c : cue) zscore(c, active);
+  cue[12] = cue[0];
+  const double g = curvature_spread(absH, area, active);
+  for (double& x : cue[12]) x *= g;
   return rc;
 }
 
@@ -488,9 +516,18 @@ FusionResult fuse(Mesh& mesh, const FusionOptions& o) {
 }
 
 std::array<double, kFusionCues> train_fusion(const std::vector<std::vector<double>>& cues,
-                                             const std::vector<std::vector<double>>& target, double ridge) {
+                                             const std::vector<std::vector<double>>& target, double ridge,
+                                             const std::vector<std::string>& held_at_zero) {
   if (cues.size() != target.size() || cues.empty()) throw InputError("train_fusion: one cue matrix per ground truth needed");
   if (!(ridge >= 0) || !std::isfinite(ridge)) throw OptionError("train_fusion: the ridge must be >= 0");
+  std::array<bool, kFusionCues> fitted;
+  fitted.fill(true);
+  const auto& names = fusion_cue_names();
+  for (const std::string& name : held_at_zero) {
+    const auto it = std::find_if(names.begin(), names.end(), [&](const char* c) { return name == c; });
+    if (it == names.end()) throw OptionError("train_fusion: unknown cue '" + name + "'");
+    fitted[static_cast<std::size_t>(it - names.begin())] = false;
+  }
   constexpr int n = kFusionCues + 1;  // + intercept
   Eigen::MatrixXd XtX = Eigen::MatrixXd::Zero(n, n);
   Eigen::VectorXd Xty = Eigen::VectorXd::Zero(n);
@@ -513,7 +550,8 @@ std::array<double, kFusionCues> train_fusion(const std::vector<std::vector<doubl
     Eigen::VectorXd row(n);
     for (std::size_t i = 0; i < g.size(); ++i) {
       if (!std::isfinite(g[i])) continue;
-      for (int k = 0; k < kFusionCues; ++k) row[k] = X[i * kFusionCues + static_cast<std::size_t>(k)];
+      for (int k = 0; k < kFusionCues; ++k)  // a cue held at 0: a zero column, so its weight is 0
+        row[k] = fitted[static_cast<std::size_t>(k)] ? X[i * kFusionCues + static_cast<std::size_t>(k)] : 0.0;
       row[kFusionCues] = 1.0;
       A.noalias() += row * row.transpose();
       b += row * ((g[i] - mean) / sd);
@@ -524,7 +562,7 @@ std::array<double, kFusionCues> train_fusion(const std::vector<std::vector<doubl
   XtX.diagonal().array() += ridge;
   const Eigen::VectorXd w = XtX.ldlt().solve(Xty);
   std::array<double, kFusionCues> out{};
-  for (int k = 0; k < kFusionCues; ++k) out[static_cast<std::size_t>(k)] = w[k];
+  for (int k = 0; k < kFusionCues; ++k) out[static_cast<std::size_t>(k)] = fitted[static_cast<std::size_t>(k)] ? w[k] : 0.0;
   return out;
 }
 
@@ -565,7 +603,8 @@ std::array<double, kFusionCues> read_fusion_weights(const std::string& path) {
     if (seen[k]) throw InputError(path + " line " + std::to_string(lineno) + ": cue '" + name + "' given twice");
     seen[k] = true, w[k] = value;
   }
-  for (std::size_t k = 0; k < seen.size(); ++k)
+  // a file written before spread_curvature existed (it is the last cue) names the others only
+  for (std::size_t k = 0; k + 1 < seen.size(); ++k)
     if (!seen[k]) throw InputError(path + ": no weight for cue '" + names[k] + "'");
   return w;
 }

@@ -2,13 +2,13 @@
 //
 // The paper's chain alone does not agree with people (docs/evaluation.md): on the gaze set its
 // map is at chance and below |mean curvature|, and once curvature is known it points away from
-// where people look. The fusion keeps the chain as two cues among twelve and learns, on the dev
+// where people look. The fusion keeps the chain as two cues among thirteen and learns, on the dev
 // gaze meshes, how much each says about fixations:
 //
 //   S(v) = minmax( Σ_k w_k · zscore(c_k)(v) )
 //
-// over the twelve per-vertex cues c_k below, each z-scored over the mesh's vertices that belong
-// to a face (a constant cue gives 0). The cues (all invariant to rotation, translation and uniform
+// over the thirteen per-vertex cues c_k below, each z-scored over the mesh's vertices that belong
+// to a face (a constant cue gives 0; cue 12 is scaled after). The cues (all invariant to rotation, translation and uniform
 // scale; none uses an axis of the file):
 //    0 |H|, the mean curvature (baselines.h);          1 log(|H| + 10⁻³ median |H|);
 //    2 the chain's smoothed map (meshsal.saliency as the smooth stage wrote it);
@@ -20,10 +20,15 @@
 //            j (Z = patch means, a = patch areas, h = the median squared distance of the pairs
 //            in every k-th patch's row, k = ⌈patches / 1000⌉);
 //    6 / 10  global contrast of its patch: Σ_j a_j ‖Z_p − Z_j‖ / Σ_j a_j;
-//    7 / 11  local contrast: ‖Z_p − mean of Z over the patches within two patch rings‖.
+//    7 / 11  local contrast: ‖Z_p − mean of Z over the patches within two patch rings‖;
+//   12 spread curvature: cue 0 (z-scored) times curvature_spread(), one number per mesh, so that
+//      the weight of |H| can depend on how its curvature is distributed (machined parts, whose
+//      creases people follow, against organic shapes). Its built-in weight is 0 (see
+//      default_fusion_weights); `--train-fusion` fits it unless told `--train-without`.
 // Weights come from `meshsal-eval --dataset DIR --train-fusion FILE` (ridge least squares of the
 // per-mesh z-scored fixation time on the z-scored cues, every dev mesh weighted alike); the
-// defaults are that command's output on ../shared/data/gaze (docs/evaluation.md says how they
+// defaults are that command's output on ../shared/data/gaze with `--train-without
+// spread_curvature` (docs/evaluation.md says how they
 // score under cross-validation, with the weights retrained on each fold).
 //
 // Meshes with more than `coarse_max_vertices` vertices get the coarse descriptors at about
@@ -47,7 +52,15 @@
 
 namespace meshsal {
 
-inline constexpr int kFusionCues = 12;
+inline constexpr int kFusionCues = 13;
+
+/// 1 / (1 + (κ / 10)²), κ the kurtosis (fourth standardised moment) of `abs_h` over the active
+/// vertices, weighted by `area`: ~0 for a mesh whose curvature sits in a few spots (κ in the
+/// hundreds: faces, fingertips), ~0.5 for one whose curvature runs along creases (κ ≈ 10: the
+/// machined dev meshes), 0 when |H| is constant or no active vertex has area. Invariant to
+/// rotation, translation and uniform scale. Throws InputError when the lengths differ.
+double curvature_spread(const std::vector<double>& abs_h, const std::vector<double>& area,
+                        const std::vector<char>& active);
 
 /// The cues' names, in order (as in the weights files and the run record).
 const std::array<const char*, kFusionCues>& fusion_cue_names();
@@ -67,7 +80,7 @@ struct FusionResult {
   double min_value = 0.0, max_value = 0.0;  ///< the fused sum's range before normalisation
 };
 
-/// The twelve cues per mesh vertex (row-major n_vertices × kFusionCues), each z-scored over the
+/// The thirteen cues per mesh vertex (row-major n_vertices × kFusionCues), each z-scored over the
 /// vertices in a face (the others get 0). Needs meshsal.zernike, meshsal.patch,
 /// meshsal.saliency_foreground and meshsal.saliency (MissingPropertyError naming the stage).
 std::vector<double> fusion_cues(const Mesh& mesh, const FusionOptions& options = {},
@@ -82,10 +95,13 @@ FusionResult fuse(Mesh& mesh, const FusionOptions& options = {});
 /// z-scored as fusion_cues gives them, in any vertex order) and `target[m]` its ground truth in
 /// the same order (NaN = no value, left out). Each mesh's target is z-scored and each mesh counts
 /// alike; the intercept is fitted and dropped (the map is min-max normalised). `ridge` is added
-/// to the diagonal of the averaged normal equations.
+/// to the diagonal of the averaged normal equations. The cues named in `held_at_zero` are left
+/// out of the fit (weight 0, the others as if those columns did not exist); an unknown name
+/// throws OptionError.
 std::array<double, kFusionCues> train_fusion(const std::vector<std::vector<double>>& cues,
                                              const std::vector<std::vector<double>>& target,
-                                             double ridge = 1.0);
+                                             double ridge = 1.0,
+                                             const std::vector<std::string>& held_at_zero = {});
 
 /// Weights file: one line per cue, "name weight" (the order of fusion_cue_names; '#' comments).
 void write_fusion_weights(const std::array<double, kFusionCues>& weights, const std::string& path);
