@@ -211,13 +211,13 @@ for k in $fold_list; do
   echo "report.sh: the fusion's cross-validation, $k folds" >&2
   emit "### The default map (the fusion), $k folds: weights refitted on the other folds"
   emit ""
-  emit "\`meshsal-eval --dataset ../shared/data/gaze --train-fusion W --folds $k\` (meshsal/fusion.h; the"
-  emit "weights built in are the fit on every mesh, so this is the only figure of the default map that"
-  emit "counts here)."
+  emit "\`meshsal-eval --dataset ../shared/data/gaze --train-fusion W --train-without spread_curvature"
+  emit "--folds $k\` (meshsal/fusion.h; the weights built in are the fit on every mesh, with the"
+  emit "spread_curvature cue held at 0, so this is the only figure of the default map that counts here)."
   emit ""
   # shellcheck disable=SC2086
   while IFS= read -r l; do emit "$l"; done < <("$eval_app" --dataset "$data/gaze" --folds "$k" \
-    --train-fusion "$cache/weights-$k.txt" $only --quiet --cache "$cache")
+    --train-fusion "$cache/weights-$k.txt" --train-without spread_curvature $only --quiet --cache "$cache")
 done
 for k in $fold_list; do
   for fp in "" "--featurepoints $data/featurepoints --meshes $data/meshes"; do

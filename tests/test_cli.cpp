@@ -118,6 +118,7 @@ TEST_CASE("help: --help documents every option with its default from the library
       CHECK_THAT(help, Catch::Contains(s));
   }
   CHECK_THAT(help, Catch::Contains("--train-fusion"));  // meshsal-eval's
+  CHECK_THAT(help, Catch::Contains("--train-without"));
   // one flag, one meaning: no tool lists a flag twice (CLI11 lets two option groups hold the same
   // name, and the first one then takes every value)
   for (const char* tool : {"meshsal", "meshsal-eval", "meshsal-describe", "meshsal-segment", "meshsal-saliency",
@@ -267,6 +268,7 @@ TEST_CASE("numbers out of range are refused in one sentence a person would write
       {"meshsal-render", in + " " + png + " --width 8", "meshsal-render: usage error: --width must be between 16 and 8192"},
       {"meshsal-render", in + " " + png + " --range 1 0", "meshsal-render: usage error: --range must be LO HI with LO below HI"},
       {"meshsal-eval", txt + " " + txt + " --positive-fraction 2", "meshsal-eval: usage error: --positive-fraction must be between 0 and 1"},
+      {"meshsal-eval", txt + " " + txt + " --train-without spread_curvature", "meshsal-eval: usage error: --train-without goes with --train-fusion"},
   };
   for (const auto& [tool, args, line] : cases) {
     INFO(tool + " " + args);

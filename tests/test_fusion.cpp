@@ -133,6 +133,16 @@ TEST_CASE("the coarse descriptors at a sample: sampled rows exact, the rest from
   const std::size_t dim = full.size() / n;
   for (std::size_t i = 0; i < n; ++i)
     for (std::size_t k = 0; k < dim; ++k) REQUIRE(part[i * dim + k] == (only[i] ? full[i * dim + k] : 0.0f));
+  // the compact form: the flagged rows only, in vertex order
+  const auto compact = zernike_descriptors_of(m, d, only);
+  std::size_t r = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    if (only[i]) {
+      for (std::size_t k = 0; k < dim; ++k) REQUIRE(compact[r * dim + k] == full[i * dim + k]);
+      ++r;
+    }
+  CHECK(compact.size() == r * dim);
+  CHECK_THROWS_AS(zernike_descriptors_of(m, d, std::vector<unsigned char>(n + 1, 1)), OptionError);
   // the fusion's sample: every k-th vertex, k = ceil(n / coarse_samples)
   FusionOptions all, sampled;
   sampled.coarse_max_vertices = 10;

@@ -791,8 +791,13 @@ bool any_wanted(const std::vector<unsigned char>& only, const std::vector<int>& 
 
 }  // namespace
 
-std::vector<float> zernike_descriptors(const Mesh& mesh, const DescribeOptions& opt,
-                                       double* radius_used, const std::vector<unsigned char>* only) {
+namespace {
+
+// zernike_descriptors, writing vertex vi's row at row[vi] (-1: not computed) of `out`, which has
+// `rows` rows.
+std::vector<float> descriptor_rows(const Mesh& mesh, const DescribeOptions& opt, double* radius_used,
+                                   const std::vector<unsigned char>* only, const std::vector<std::ptrdiff_t>* row,
+                                   std::size_t rows) {
   check_options(opt);
   if (mesh.n_faces() == 0) throw InputError("describe: the mesh has no faces");
   const std::size_t nv = mesh.n_vertices(), nf = mesh.n_faces();
@@ -813,7 +818,7 @@ std::vector<float> zernike_descriptors(const Mesh& mesh, const DescribeOptions& 
   const Shared sh{mesh, pts, tris, normals, grid, bvh, g, tab, r, 1.0 / r, 2.0f / opt.grid, opt.no_hit_height};
 
   const int nm = tab.nm;
-  std::vector<float> out(nv * static_cast<std::size_t>(nm));
+  std::vector<float> out(rows * static_cast<std::size_t>(nm));
   Progress progress("describe", nv);
   const std::ptrdiff_t n_cells = static_cast<std::ptrdiff_t>(grid.n_cells());
   // by grid cell (see Workspace), each vertex writing its own row only
@@ -832,13 +837,31 @@ std::vector<float> zernike_descriptors(const Mesh& mesh, const DescribeOptions& 
           Frame fr;
           const bool has_frame = ws.frame(m, fr);
           ws.heights(m, has_frame ? &fr : nullptr);
-          ws.moments(&out[static_cast<std::size_t>(vi) * nm]);
+          const std::ptrdiff_t at = row ? (*row)[static_cast<std::size_t>(vi)] : vi;
+          ws.moments(&out[static_cast<std::size_t>(at) * nm]);
         }
       }
       progress.advance(static_cast<std::size_t>(end - begin));
     }
   }
   return out;
+}
+
+}  // namespace
+
+std::vector<float> zernike_descriptors(const Mesh& mesh, const DescribeOptions& opt,
+                                       double* radius_used, const std::vector<unsigned char>* only) {
+  return descriptor_rows(mesh, opt, radius_used, only, nullptr, mesh.n_vertices());
+}
+
+std::vector<float> zernike_descriptors_of(const Mesh& mesh, const DescribeOptions& opt,
+                                          const std::vector<unsigned char>& only) {
+  if (only.size() != mesh.n_vertices()) throw OptionError("describe: the vertex selection has the wrong length");
+  std::vector<std::ptrdiff_t> row(only.size(), -1);
+  std::size_t rows = 0;
+  for (std::size_t i = 0; i < only.size(); ++i)
+    if (only[i]) row[i] = static_cast<std::ptrdiff_t>(rows++);
+  return descriptor_rows(mesh, opt, nullptr, &only, &row, rows);
 }
 
 double describe(Mesh& mesh, const DescribeOptions& opt) {

@@ -20,6 +20,8 @@
 #include <fstream>
 #include <limits>
 #include <sstream>
+#include <stdexcept>
+#include <string>
 
 namespace meshsal {
 
@@ -84,23 +86,39 @@ struct ScaleCues {
   std::vector<double> distance, rarity, global, local;  // distance per vertex, the rest per patch
 };
 
-ScaleCues scale_cues(const std::vector<float>& z, std::size_t d, const std::vector<int>& patch, int n_patches,
+// A descriptor field over the mesh's vertices, row-major: vertex i's descriptor is row row_of[i]
+// of `rows` (d floats), or row i when row_of is empty. The coarse descriptors are computed at a
+// few thousand vertices and shared along the edges, so their field holds those rows only.
+struct Field {
+  std::vector<float> rows;
+  std::vector<std::size_t> row_of;
+  std::vector<const float*> row_ptr;  // or vertex i's descriptor elsewhere (the mesh's property)
+  std::size_t d = 0;
+  const float* row(std::size_t i) const {
+    if (!row_ptr.empty()) return row_ptr[i];
+    return rows.data() + (row_of.empty() ? i : row_of[i]) * d;
+  }
+};
+
+ScaleCues scale_cues(const Field& f, const std::vector<int>& patch, int n_patches,
                      const std::vector<double>& area, const std::vector<char>& active,
                      const std::vector<std::vector<int>>& ring2) {
-  const std::size_t nv = patch.size(), np = static_cast<std::size_t>(n_patches);
+  const std::size_t nv = patch.size(), np = static_cast<std::size_t>(n_patches), d = f.d;
   ScaleCues c;
   std::vector<double> mean(d, 0.0);
   double cnt = 0;
   for (std::size_t i = 0; i < nv; ++i)
     if (active[i]) {
-      for (std::size_t k = 0; k < d; ++k) mean[k] += z[i * d + k];
+      const float* z = f.row(i);
+      for (std::size_t k = 0; k < d; ++k) mean[k] += z[k];
       cnt += 1;
     }
   for (double& m : mean) m /= std::max(cnt, 1.0);
   c.distance.assign(nv, 0.0);
   for (std::size_t i = 0; i < nv; ++i) {
+    const float* z = f.row(i);
     double s = 0;
-    for (std::size_t k = 0; k < d; ++k) s += (z[i * d + k] - mean[k]) * (z[i * d + k] - mean[k]);
+    for (std::size_t k = 0; k < d; ++k) s += (z[k] - mean[k]) * (z[k] - mean[k]);
     c.distance[i] = std::sqrt(s);
   }
   // patch means (over the patch's vertices in a face) and areas
@@ -109,7 +127,8 @@ ScaleCues scale_cues(const std::vector<float>& z, std::size_t d, const std::vect
   for (std::size_t i = 0; i < nv; ++i) {
     if (!active[i] || patch[i] < 0) continue;
     const auto p = static_cast<Eigen::Index>(patch[i]);
-    for (std::size_t k = 0; k < d; ++k) Z(p, static_cast<Eigen::Index>(k)) += z[i * d + k];
+    const float* z = f.row(i);
+    for (std::size_t k = 0; k < d; ++k) Z(p, static_cast<Eigen::Index>(k)) += z[k];
     count[static_cast<std::size_t>(p)] += 1;
     pa[static_cast<std::size_t>(p)] += area[i];
   }
@@ -225,21 +244,24 @@ std::vector<std::vector<int>> patch_rings(const Mesh& mesh, const std::vector<in
   return ring2;
 }
 
-// Coarse descriptors at every vertex, or at every k-th vertex and copied along the edges (BFS
+// Coarse descriptors at every vertex, or at every k-th vertex and shared along the edges (BFS
 // from all samples at once, in index order: the nearest sample by hops, ties to the lower index).
-std::vector<float> coarse_descriptors(const Mesh& mesh, const FusionOptions& o, std::size_t* samples) {
+// The field keeps the computed rows only, and a zero row for the vertices that get none.
+Field coarse_descriptors(const Mesh& mesh, const FusionOptions& o, std::size_t* samples) {
   DescribeOptions d;
   d.radius = o.coarse_radius;
   const std::size_t nv = mesh.n_vertices();
+  Field f;
+  f.d = static_cast<std::size_t>(zernike_count(d.order));
   if (nv <= o.coarse_max_vertices) {
     *samples = nv;
-    return zernike_descriptors(mesh, d);
+    f.rows = zernike_descriptors(mesh, d);
+    return f;
   }
   const std::size_t stride = (nv + o.coarse_samples - 1) / o.coarse_samples;
   std::vector<unsigned char> only(nv, 0);
   for (std::size_t i = 0; i < nv; i += stride) only[i] = 1;
-  std::vector<float> z = zernike_descriptors(mesh, d, nullptr, &only);
-  const std::size_t dim = z.size() / std::max<std::size_t>(nv, 1);
+  std::vector<float> z = zernike_descriptors_of(mesh, d, only);
   // the one-rings in circulation order (vv_range's), each vertex's own rows filled in parallel
   const int n = static_cast<int>(nv);
   std::vector<int> start(nv + 1, 0);
@@ -262,24 +284,28 @@ std::vector<float> coarse_descriptors(const Mesh& mesh, const FusionOptions& o, 
       if (from[u] < 0) from[u] = from[static_cast<std::size_t>(v)], queue.push_back(static_cast<int>(u));
     }
   }
-  for (std::size_t i = 0; i < nv; ++i)
-    if (!only[i] && from[i] >= 0)
-      std::copy_n(z.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(from[i]) * dim), dim,
-                  z.begin() + static_cast<std::ptrdiff_t>(i * dim));
-  // vertices of a face in a component without a sample get their own descriptor
+  // rows: the samples' (queue order = ascending index, as zernike_descriptors_of's), then the
+  // vertices of a face in a component without a sample (they get their own descriptor), then 0
+  f.row_of.assign(nv, 0);
+  std::vector<std::size_t> sample_row(nv, 0);
+  for (std::size_t r = 0; r < *samples; ++r) sample_row[static_cast<std::size_t>(queue[r])] = r;
   const std::vector<char> active = in_face(mesh);
   std::vector<unsigned char> rest(nv, 0);
   std::size_t n_rest = 0;
   for (std::size_t i = 0; i < nv; ++i)
     if (from[i] < 0 && active[i]) rest[i] = 1, ++n_rest;
   if (n_rest > 0) {
-    const std::vector<float> zr = zernike_descriptors(mesh, d, nullptr, &rest);
-    for (std::size_t i = 0; i < nv; ++i)
-      if (rest[i])
-        std::copy_n(zr.begin() + static_cast<std::ptrdiff_t>(i * dim), dim, z.begin() + static_cast<std::ptrdiff_t>(i * dim));
-    *samples += n_rest;
+    const std::vector<float> zr = zernike_descriptors_of(mesh, d, rest);
+    z.insert(z.end(), zr.begin(), zr.end());
   }
-  return z;
+  const std::size_t zero_row = *samples + n_rest;
+  z.resize((zero_row + 1) * f.d, 0.0f);
+  std::size_t next_rest = *samples;
+  for (std::size_t i = 0; i < nv; ++i)
+    f.row_of[i] = from[i] >= 0 ? sample_row[static_cast<std::size_t>(from[i])] : (rest[i] ? next_rest++ : zero_row);
+  *samples += n_rest;
+  f.rows = std::move(z);
+  return f;
 }
 
 }  // namespace
@@ -332,10 +358,15 @@ constexpr std::array<bool, kFusionCues> kPatchCue{false, false, false, true,  fa
                                                   true,  true,  false, true,  true,  true, false};
 constexpr int kPatchSteps = 3;  // averaging steps over the patch graph
 
-// Every cue z-scored over the vertices in a face (columns), the patch cues not yet smoothed,
-// and what their smoothing needs.
+// What the cues are made of (column() makes one at a time, z-scored, the patch cues not yet
+// smoothed: thirteen columns of n_vertices doubles would be 224 MB at 2 M vertices), and what
+// the patch cues' smoothing needs.
 struct RawCues {
-  std::vector<std::vector<double>> cue;  // kFusionCues columns, one value per mesh vertex
+  std::vector<double> abs_h;             // |H| per vertex
+  double eps = 0;                        // 10⁻³ median |H| (log_curvature's offset)
+  std::vector<float> chain, foreground;  // the chain's smoothed map and S_f, per vertex
+  ScaleCues fine, coarse;
+  double spread = 0;                     // curvature_spread()
   std::vector<int> patch;
   std::vector<std::vector<int>> ring1;   // patch graph
   std::vector<char> active;
@@ -376,25 +407,29 @@ RawCues raw_cues(const Mesh& mesh, const FusionOptions& o) {
   rc.vertex_steps = smoothing_iterations(double(in_patch) / double(n_patches), 1.0);
   const std::vector<double> area = corner_areas(mesh);
   const auto ring2 = patch_rings(mesh, patch, n_patches, rc.ring1);
-  // one descriptor matrix at a time (each is n_vertices x 25 floats: 215 MB at 2 M vertices)
-  ScaleCues coarse, fine;
+  // the coarse field holds its samples' rows only; the fine one points into meshsal.zernike
+  rc.coarse = scale_cues(coarse_descriptors(mesh, o, &rc.coarse_samples), patch, n_patches, area, active, ring2);
   {
-    const std::vector<float> zc = coarse_descriptors(mesh, o, &rc.coarse_samples);
-    const std::size_t dim_c = zc.size() / std::max<std::size_t>(nv, 1);
-    coarse = scale_cues(zc, dim_c, patch, n_patches, area, active, ring2);
-  }
-  {
-    std::vector<float> z(nv * dim, 0.0f);
+    Field z;
+    z.d = dim;
+    z.rows.assign(dim, 0.0f);  // for a vertex whose descriptor has another length (none passes validation)
+    z.row_ptr.resize(nv);
 #pragma omp parallel for schedule(static, 4096)
-    for (std::size_t i = 0; i < nv; ++i) {  // each vertex its own row
+    for (std::size_t i = 0; i < nv; ++i) {  // each vertex its own entry
       const auto& zi = mesh.property(hz, Mesh::VertexHandle(static_cast<int>(i)));
-      std::copy(zi.begin(), zi.begin() + static_cast<std::ptrdiff_t>(dim), z.begin() + static_cast<std::ptrdiff_t>(i * dim));
+      z.row_ptr[i] = zi.size() == dim ? zi.data() : z.rows.data();
     }
-    fine = scale_cues(z, dim, patch, n_patches, area, active, ring2);
+    rc.fine = scale_cues(z, patch, n_patches, area, active, ring2);
+  }
+  rc.chain.resize(nv), rc.foreground.resize(nv);
+  for (std::size_t i = 0; i < nv; ++i) {
+    const Mesh::VertexHandle v(static_cast<int>(i));
+    rc.chain[i] = mesh.property(hs, v), rc.foreground[i] = mesh.property(hf, v);
   }
 
   const std::vector<double> H = mean_curvature(mesh);
-  std::vector<double> absH(nv);
+  std::vector<double>& absH = rc.abs_h;
+  absH.resize(nv);
   for (std::size_t i = 0; i < nv; ++i) absH[i] = std::abs(H[i]);
   std::vector<double> sorted;
   for (std::size_t i = 0; i < nv; ++i)
@@ -405,32 +440,36 @@ RawCues raw_cues(const Mesh& mesh, const FusionOptions& o) {
     std::nth_element(sorted.begin(), mid, sorted.end());
     median = *mid;
   }
-  const double eps = median > 0 ? 1e-3 * median : 1e-300;
-
-  rc.cue.assign(kFusionCues, std::vector<double>(nv, 0.0));
-  auto& cue = rc.cue;
-  auto per_patch = [&](const std::vector<double>& pv, std::size_t i) { return patch[i] >= 0 ? pv[static_cast<std::size_t>(patch[i])] : 0.0; };
-  for (std::size_t i = 0; i < nv; ++i) {
-    const Mesh::VertexHandle v(static_cast<int>(i));
-    const double s = mesh.property(hs, v), f = mesh.property(hf, v);
-    cue[0][i] = absH[i];
-    cue[1][i] = std::log(absH[i] + eps);
-    cue[2][i] = s;
-    cue[3][i] = f;
-    cue[4][i] = fine.distance[i];
-    cue[5][i] = per_patch(fine.rarity, i);
-    cue[6][i] = per_patch(fine.global, i);
-    cue[7][i] = per_patch(fine.local, i);
-    cue[8][i] = coarse.distance[i];
-    cue[9][i] = per_patch(coarse.rarity, i);
-    cue[10][i] = per_patch(coarse.global, i);
-    cue[11][i] = per_patch(coarse.local, i);
-  }
-  for (auto& c : cue) zscore(c, active);
-  cue[12] = cue[0];
-  const double g = curvature_spread(absH, area, active);
-  for (double& x : cue[12]) x *= g;
+  rc.eps = median > 0 ? 1e-3 * median : 1e-300;
+  rc.spread = curvature_spread(absH, area, active);
   return rc;
+}
+
+// Cue k, z-scored over the vertices in a face (cue 12: cue 0's z-score times the spread), into c.
+void column(const RawCues& rc, int k, std::vector<double>& c) {
+  const std::size_t nv = rc.patch.size();
+  c.assign(nv, 0.0);
+  auto per_patch = [&](const std::vector<double>& pv) {
+    for (std::size_t i = 0; i < nv; ++i) c[i] = rc.patch[i] >= 0 ? pv[static_cast<std::size_t>(rc.patch[i])] : 0.0;
+  };
+  switch (k) {
+    case 0: case 12: c = rc.abs_h; break;
+    case 1: for (std::size_t i = 0; i < nv; ++i) c[i] = std::log(rc.abs_h[i] + rc.eps); break;
+    case 2: for (std::size_t i = 0; i < nv; ++i) c[i] = rc.chain[i]; break;
+    case 3: for (std::size_t i = 0; i < nv; ++i) c[i] = rc.foreground[i]; break;
+    case 4: c = rc.fine.distance; break;
+    case 5: per_patch(rc.fine.rarity); break;
+    case 6: per_patch(rc.fine.global); break;
+    case 7: per_patch(rc.fine.local); break;
+    case 8: c = rc.coarse.distance; break;
+    case 9: per_patch(rc.coarse.rarity); break;
+    case 10: per_patch(rc.coarse.global); break;
+    case 11: per_patch(rc.coarse.local); break;
+    default: throw std::logic_error("fusion: no cue " + std::to_string(k));
+  }
+  zscore(c, rc.active);
+  if (k == 12)
+    for (double& x : c) x *= rc.spread;
 }
 
 // A patch cue (z-scored, per vertex): its patch means averaged kPatchSteps times over the patch
@@ -462,8 +501,9 @@ std::vector<double> fusion_cues(const Mesh& mesh, const FusionOptions& o, Fusion
   RawCues rc = raw_cues(mesh, o);
   const std::size_t nv = mesh.n_vertices();
   std::vector<double> out(nv * kFusionCues);
+  std::vector<double> c;
   for (int k = 0; k < kFusionCues; ++k) {
-    auto& c = rc.cue[static_cast<std::size_t>(k)];
+    column(rc, k, c);
     if (kPatchCue[static_cast<std::size_t>(k)]) smooth_patch_cue(mesh, rc, c);
     for (std::size_t i = 0; i < nv; ++i) out[i * kFusionCues + static_cast<std::size_t>(k)] = c[i];
   }
@@ -479,11 +519,12 @@ FusionResult fuse(Mesh& mesh, const FusionOptions& o) {
   const std::size_t nv = mesh.n_vertices();
   // Σ w_k cue_k with the patch cues summed first and smoothed once (the smoothing is linear: the
   // same map as smoothing each, fusion_cues, to rounding)
-  std::vector<double> s(nv, 0.0), patch_part(nv, 0.0);
+  std::vector<double> s(nv, 0.0), patch_part(nv, 0.0), c;
   for (int k = 0; k < kFusionCues; ++k) {
     auto& dst = kPatchCue[static_cast<std::size_t>(k)] ? patch_part : s;
     const double w = o.weights[static_cast<std::size_t>(k)];
-    const auto& c = rc.cue[static_cast<std::size_t>(k)];
+    if (w == 0.0) continue;  // spread_curvature's built-in weight
+    column(rc, k, c);
     for (std::size_t i = 0; i < nv; ++i) dst[i] += w * c[i];
   }
   smooth_patch_cue(mesh, rc, patch_part);

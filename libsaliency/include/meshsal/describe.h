@@ -74,4 +74,9 @@ std::vector<float> zernike_descriptors(const Mesh& mesh, const DescribeOptions& 
                                        double* radius_used = nullptr,
                                        const std::vector<unsigned char>* only = nullptr);
 
+/// The flagged vertices' descriptors only, row-major (number flagged) × n, in ascending vertex
+/// order: the same values as zernike_descriptors's rows, without the zero rows of the others.
+std::vector<float> zernike_descriptors_of(const Mesh& mesh, const DescribeOptions& options,
+                                          const std::vector<unsigned char>& only);
+
 }  // namespace meshsal
