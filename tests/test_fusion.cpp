@@ -42,6 +42,21 @@ std::vector<double> vertex_values(const Mesh& m, const props::Property<float, pr
   return v;
 }
 
+// `meshes` "meshes" of n vertices each with independent normal cues, and the target t(x, i) of
+// each vertex (x: its mesh's cue matrix, i: the vertex).
+template <class Target>
+void random_cues(unsigned seed, int meshes, std::size_t n, Target target, std::vector<std::vector<double>>& X,
+                 std::vector<std::vector<double>>& y) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> g;
+  for (int m = 0; m < meshes; ++m) {
+    std::vector<double> x(n * kFusionCues), t(n);
+    for (double& v : x) v = g(rng);
+    for (std::size_t i = 0; i < n; ++i) t[i] = target(x, i);
+    X.push_back(x), y.push_back(t);
+  }
+}
+
 std::array<double, kFusionCues> one_hot(int k) {
   std::array<double, kFusionCues> w{};
   w[static_cast<std::size_t>(k)] = 1.0;
@@ -53,18 +68,11 @@ std::array<double, kFusionCues> one_hot(int k) {
 TEST_CASE("training recovers the weights of a target that is a linear mix of the cues") {
   // three "meshes" of independent normal cues; the target 2 c0 − c3 + 0.5 c8 (+ a constant) is
   // z-scored per mesh by the training, so the weights come back divided by its deviation
-  std::mt19937 rng(7);
-  std::normal_distribution<double> g;
   std::vector<std::vector<double>> X, y;
-  for (int m = 0; m < 3; ++m) {
-    const std::size_t n = 4000;
-    std::vector<double> x(n * kFusionCues), t(n);
-    for (double& v : x) v = g(rng);
-    for (std::size_t i = 0; i < n; ++i)
-      t[i] = 5.0 + 2.0 * x[i * kFusionCues] - x[i * kFusionCues + 3] + 0.5 * x[i * kFusionCues + 8];
-    t[17] = std::nan("");  // no value: left out
-    X.push_back(x), y.push_back(t);
-  }
+  random_cues(7, 3, 4000, [](const std::vector<double>& x, std::size_t i) {
+    return 5.0 + 2.0 * x[i * kFusionCues] - x[i * kFusionCues + 3] + 0.5 * x[i * kFusionCues + 8];
+  }, X, y);
+  for (auto& t : y) t[17] = std::nan("");  // no value: left out
   const auto w = train_fusion(X, y, 0.0);
   const double scale = w[0] / 2.0;
   CHECK(scale > 0.3);  // ≈ 1/sqrt(5.25), the target's deviation over the unit-variance cues
@@ -282,16 +290,10 @@ TEST_CASE("curvature_spread: the kurtosis of |H| in closed form, and cue 12 is c
 }
 
 TEST_CASE("training can hold cues at 0: the others are fitted as without those columns") {
-  std::mt19937 rng(11);
-  std::normal_distribution<double> g;
   std::vector<std::vector<double>> X, y;
-  for (int m = 0; m < 2; ++m) {
-    const std::size_t n = 3000;
-    std::vector<double> x(n * kFusionCues), t(n);
-    for (double& v : x) v = g(rng);
-    for (std::size_t i = 0; i < n; ++i) t[i] = x[i * kFusionCues] + x[i * kFusionCues + 12];
-    X.push_back(x), y.push_back(t);
-  }
+  random_cues(11, 2, 3000, [](const std::vector<double>& x, std::size_t i) {
+    return x[i * kFusionCues] + x[i * kFusionCues + 12];
+  }, X, y);
   const auto all = train_fusion(X, y, 1.0);
   CHECK(all[12] == Approx(all[0]).epsilon(0.05));
   const auto held = train_fusion(X, y, 1.0, {"spread_curvature"});
