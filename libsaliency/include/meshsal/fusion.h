@@ -8,8 +8,8 @@
 //   S(v) = minmax( Σ_k w_k · zscore(c_k)(v) )
 //
 // over the thirteen per-vertex cues c_k below, each z-scored over the mesh's vertices that belong
-// to a face (a constant cue gives 0; cue 12 is scaled after). The cues (all invariant to rotation, translation and uniform
-// scale; none uses an axis of the file):
+// to a face (a constant cue gives 0; cue 12 is scaled after). The cues (all invariant to
+// rotation, translation and uniform scale; none uses an axis of the file):
 //    0 |H|, the mean curvature (baselines.h);          1 log(|H| + 10⁻³ median |H|);
 //    2 the chain's smoothed map (meshsal.saliency as the smooth stage wrote it);
 //    3 S_f, the chain's foreground pass of the vertex's patch (unsmoothed);
@@ -28,8 +28,8 @@
 // Weights come from `meshsal-eval --dataset DIR --train-fusion FILE` (ridge least squares of the
 // per-mesh z-scored fixation time on the z-scored cues, every dev mesh weighted alike); the
 // defaults are that command's output on ../shared/data/gaze with `--train-without
-// spread_curvature` (docs/evaluation.md says how they
-// score under cross-validation, with the weights retrained on each fold).
+// spread_curvature` (docs/evaluation.md says how they score under cross-validation, with the
+// weights retrained on each fold).
 //
 // Meshes with more than `coarse_max_vertices` vertices get the coarse descriptors at about
 // `coarse_samples` of them, every k-th vertex by index (so the same vertices for a rotated copy),
@@ -56,8 +56,8 @@ inline constexpr int kFusionCues = 13;
 
 /// 1 / (1 + (κ / 10)²), κ the kurtosis (fourth standardised moment) of `abs_h` over the active
 /// vertices, weighted by `area`: ~0 for a mesh whose curvature sits in a few spots (κ in the
-/// hundreds: faces, fingertips), ~0.5 for one whose curvature runs along creases (κ ≈ 10: the
-/// machined dev meshes), 0 when |H| is constant or no active vertex has area. Invariant to
+/// hundreds: faces, fingertips), 0.3–0.5 for one whose curvature runs along creases (κ ≈ 10–14:
+/// the machined dev meshes), 0 when |H| is constant or no active vertex has area. Invariant to
 /// rotation, translation and uniform scale. Throws InputError when the lengths differ.
 double curvature_spread(const std::vector<double>& abs_h, const std::vector<double>& area,
                         const std::vector<char>& active);
