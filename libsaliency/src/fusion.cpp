@@ -284,11 +284,9 @@ Field coarse_descriptors(const Mesh& mesh, const FusionOptions& o, std::size_t* 
       if (from[u] < 0) from[u] = from[static_cast<std::size_t>(v)], queue.push_back(static_cast<int>(u));
     }
   }
-  // rows: the samples' (queue order = ascending index, as zernike_descriptors_of's), then the
+  // rows: the samples' (vertex i = r·stride is row r, zernike_descriptors_of's order), then the
   // vertices of a face in a component without a sample (they get their own descriptor), then 0
   f.row_of.assign(nv, 0);
-  std::vector<std::size_t> sample_row(nv, 0);
-  for (std::size_t r = 0; r < *samples; ++r) sample_row[static_cast<std::size_t>(queue[r])] = r;
   const std::vector<char> active = in_face(mesh);
   std::vector<unsigned char> rest(nv, 0);
   std::size_t n_rest = 0;
@@ -302,7 +300,7 @@ Field coarse_descriptors(const Mesh& mesh, const FusionOptions& o, std::size_t* 
   z.resize((zero_row + 1) * f.d, 0.0f);
   std::size_t next_rest = *samples;
   for (std::size_t i = 0; i < nv; ++i)
-    f.row_of[i] = from[i] >= 0 ? sample_row[static_cast<std::size_t>(from[i])] : (rest[i] ? next_rest++ : zero_row);
+    f.row_of[i] = from[i] >= 0 ? static_cast<std::size_t>(from[i]) / stride : (rest[i] ? next_rest++ : zero_row);
   *samples += n_rest;
   f.rows = std::move(z);
   return f;
