@@ -34,6 +34,11 @@ inline void add_describe_options(CLI::App& app, DescribeOptions& o) {
       ->check(between(0, 20));
   g->add_option("--no-hit-height", o.no_hit_height, "Height of a cell whose line meets no triangle, in units of r")
       ->capture_default_str();
+  g->add_option("--share-spacing", o.share_spacing,
+                "On dense meshes, a vertex within this many grid cells of a sample with a similar normal "
+                "shares its descriptor; 0 = every vertex its own")
+      ->capture_default_str()
+      ->check(non_negative());
   g->add_flag("!--reference-candidates", o.include_large_faces,
               "Use only triangles with a vertex within r (the reference code; misses large triangles)");
 }

@@ -57,6 +57,11 @@ inline void add_fusion_options(CLI::App& app, FusionFlags& f) {
                 "nearest others along the edges")
       ->capture_default_str()
       ->check(at_least(1));
+  g->add_option("--coarse-share-spacing", f.options.coarse_share_spacing,
+                "Up to --coarse-max-vertices: the coarse descriptors' --share-spacing, in the coarse "
+                "grid's cells (0 = each vertex its own)")
+      ->capture_default_str()
+      ->check(non_negative());
 }
 
 }  // namespace meshsal::cli

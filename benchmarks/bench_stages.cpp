@@ -1,7 +1,8 @@
-// bench_stages MESH [--runs N] [--lee-runs L] [--sigma2 S] [--label NAME]: one Markdown row with the
-// median wall time of each stage of the whole job (describe, segment, saliency, smooth, fusion, total) over
-// N runs on one mesh, the Lee 2005 baseline's median time over L runs (default N, 0 for none; its
-// cost grows with the square of the vertex count at its fixed relative scales), and the peak
+// bench_stages MESH [--runs N] [--lee-runs L] [--sigma2 S] [--share-spacing D] [--label NAME]: one
+// Markdown row with the median wall time of each stage of the whole job (describe, segment,
+// saliency, smooth, fusion, total) over N runs on one mesh (describe with --share-spacing D,
+// describe.h; default 0), the Lee 2005 baseline's median time over L runs (default N, 0 for none;
+// its cost grows with the square of the vertex count at its fixed relative scales), and the peak
 // resident memory of this process (getrusage ru_maxrss, so run one mesh per process, as
 // benchmarks/report.sh does). Every run reads the file afresh (not timed) and holds only that
 // mesh, so the peak is about that of one whole job or one Lee 2005 run, whichever is larger, as
@@ -37,16 +38,18 @@ int main(int argc, char** argv) {
   std::string path, label;
   int runs = 3, lee_runs = -1;
   SaliencyOptions so;
+  DescribeOptions dopt;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--runs" && i + 1 < argc) runs = std::max(1, std::atoi(argv[++i]));
     else if (a == "--lee-runs" && i + 1 < argc) lee_runs = std::max(0, std::atoi(argv[++i]));
     else if (a == "--sigma2" && i + 1 < argc) so.sigma2 = std::atof(argv[++i]);
+    else if (a == "--share-spacing" && i + 1 < argc) dopt.share_spacing = std::atof(argv[++i]);
     else if (a == "--label" && i + 1 < argc) label = argv[++i];
     else path = a;
   }
   if (path.empty()) {
-    std::fprintf(stderr, "usage: bench_stages MESH [--runs N] [--lee-runs L] [--sigma2 S] [--label NAME]\n");
+    std::fprintf(stderr, "usage: bench_stages MESH [--runs N] [--lee-runs L] [--sigma2 S] [--share-spacing D] [--label NAME]\n");
     return 64;
   }
   if (label.empty()) label = path.substr(path.find_last_of('/') + 1);
@@ -59,7 +62,7 @@ int main(int argc, char** argv) {
         Mesh m;
         read_mesh(path, m);
         n_vertices = m.n_vertices();
-        const auto times = bench::stage_times(m, so);
+        const auto times = bench::stage_times(m, so, dopt);
         for (int k = 0; k < 6; ++k) t[k].push_back(times[k]);
       }
       if (r >= (lee_runs < 0 ? runs : lee_runs)) continue;

@@ -110,25 +110,30 @@ emit "Median of $runs_big run(s) each (Lee 2005: one run on the subdivided meshe
 emit "Growth exponent k of each stage, time ~ n^k: the slope of"
 emit "log time against log vertices between consecutive sizes and fitted over all sizes."
 emit ""
+# one series: $1 = extra bench_stages flags, $2 = a label suffix
+scaling_series() {
 emit "$header"
 emit "$rule"
 rows=()
 for s in $sizes; do
-  if [ "$s" = 0 ]; then f="$data/meshes/igea.off"; label="igea"
+  if [ "$s" = 0 ]; then f="$data/meshes/igea.off"; label="igea$2"
   else
-    f="$work/igea_loop$s.off"; label="igea, Loop x$s"
+    f="$work/igea_loop$s.off"; label="igea, Loop x$s$2"
     if [ ! -s "$f" ]; then
       echo "report.sh: making $f" >&2
       "$make_meshes" loop "$data/meshes/igea.off" "$f" "$s" 2>/dev/null
     fi
   fi
   echo "report.sh: timing $label" >&2
-  row="$("$bench" "$f" --runs $runs_big --lee-runs $([ "$s" = 0 ] && echo $runs_big || echo 1) --label "$label" | grep '^|' || true)"
+  local lee_runs=$([ "$s" = 0 ] && echo $runs_big || echo 1)
+  [ -n "$1" ] && lee_runs=0
+  # shellcheck disable=SC2086
+  row="$("$bench" "$f" --runs $runs_big --lee-runs $lee_runs --label "$label" $1 | grep '^|' || true)"
   rows+=("$row")
   emit "$row"
 done
 emit ""
-emit "| growth exponent | describe | segment | saliency | smooth | fusion | total | lee2005 |"
+emit "| growth exponent$2 | describe | segment | saliency | smooth | fusion | total | lee2005 |"
 emit "|---|---|---|---|---|---|---|---|"
 printf '%s\n' "${rows[@]}" | awk -F'|' '
   { n[NR] = $3 + 0; for (c = 4; c <= 9; ++c) t[NR, c] = $c + 0; t[NR, 11] = $11 + 0; lab[NR] = $2 }
@@ -151,6 +156,13 @@ printf '%s\n' "${rows[@]}" | awk -F'|' '
     }
   }' | while IFS= read -r l; do emit "$l"; done
 emit ""
+}
+scaling_series "" ""
+emit "The same series with descriptor sharing (\`--share-spacing 1\`, describe.h; opt-in: the default"
+emit "is every vertex its own descriptor). It changes the map on dense meshes (docs/method.md, describe:"
+emit "the figures of that change); Lee 2005 is not run again."
+emit ""
+scaling_series "--share-spacing 1" " (share 1)"
 
 # ---- 3. Markov passes ---------------------------------------------------------------------------
 emit "## 3. Both Markov passes at 3000 patches"

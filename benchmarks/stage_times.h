@@ -16,11 +16,11 @@ namespace meshsal::bench {
 /// default map: the fusion after the smooth stage, fusion.h). Give it a copy to keep the input, or
 /// a mesh read for this run, so that the process holds one mesh (its peak is then the job's; an
 /// OpenMesh mesh has no move constructor, so std::move would copy).
-inline std::array<double, 6> stage_times(Mesh& m, const SaliencyOptions& so) {
+inline std::array<double, 6> stage_times(Mesh& m, const SaliencyOptions& so, const DescribeOptions& d = {}) {
   std::array<double, 6> t{};
   Timer total;
   Timer step;
-  describe(m);
+  describe(m, d);
   t[0] = step.seconds();
   step = Timer();
   segment(m);

@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <map>
 
 using namespace meshsal;
 using namespace meshsal::test;
@@ -264,10 +265,112 @@ TEST_CASE("describe stores the property and a record, and refuses bad options") 
   auto h = props::require(m, props::zernike, "t");
   CHECK(m.property(h, Mesh::VertexHandle(0)).size() == 25);
   CHECK_THAT(run_record(m, "describe"), Catch::Contains("\"grid\":16"));
+  CHECK_THAT(run_record(m, "describe"), Catch::Contains("\"share_spacing\":0"));
+  CHECK_THAT(run_record(m, "describe"), Catch::Contains("\"samples\":" + std::to_string(m.n_vertices())));
   DescribeOptions bad;
   bad.grid = 1;
   CHECK_THROWS_AS(describe(m, bad), OptionError);
   bad = DescribeOptions();
   bad.radius = -1;
   CHECK_THROWS_AS(describe(m, bad), OptionError);
+}
+
+namespace {
+// The sharing contract (describe.h): every vertex's row is its own exact descriptor (a sample) or
+// the exact descriptor of another vertex within rho whose normal is within the cosine bound.
+// Returns the number of vertices that are not their own sample's row (shared ones).
+std::size_t check_sharing(const Mesh& m, const DescribeOptions& opt, std::size_t samples) {
+  DescribeOptions exact_opt = opt;
+  exact_opt.share_spacing = 0;
+  double r = 0;
+  const auto exact = zernike_descriptors(m, exact_opt, &r);
+  const auto shared = zernike_descriptors(m, opt);
+  const int n = zernike_count(opt.order);
+  const double rho = opt.share_spacing * 2.0 * r / opt.grid;
+  const std::vector<Vec3> normals = vertex_normals(m);
+  std::map<std::vector<float>, std::vector<int>> by_row;  // exact rows -> vertices
+  for (auto v : m.vertices())
+    by_row[std::vector<float>(exact.begin() + v.idx() * n, exact.begin() + (v.idx() + 1) * n)].push_back(v.idx());
+  std::size_t not_own = 0, bad = 0;
+  for (auto v : m.vertices()) {
+    const std::vector<float> row(shared.begin() + v.idx() * n, shared.begin() + (v.idx() + 1) * n);
+    const auto it = by_row.find(row);
+    bool ok = false, own = false;
+    if (it != by_row.end())
+      for (int u : it->second) {
+        own = own || u == v.idx();
+        ok = ok || u == v.idx() ||
+             ((m.point(Mesh::VertexHandle(u)) - m.point(v)).norm() <= rho * (1 + 1e-9) &&
+              OpenMesh::dot(normals[std::size_t(u)], normals[std::size_t(v.idx())]) >= 0.95);
+      }
+    not_own += !own;
+    bad += !ok;
+  }
+  INFO("vertices " << m.n_vertices() << ", samples " << samples << ", rows not their own " << not_own);
+  CHECK(bad == 0);
+  CHECK(samples + not_own <= m.n_vertices());  // a sample's row is its own
+  return not_own;
+}
+}  // namespace
+
+TEST_CASE("descriptor sharing: each vertex takes the descriptor of a nearby sample with a similar normal") {
+  Mesh m = icosphere(5);  // 10 242 vertices, edges ~0.035, R = 0.052: a cell is 0.0065
+  DescribeOptions opt;
+  opt.share_spacing = 8;  // rho = 0.052: about 7 vertices a sample
+  std::size_t samples = 0;
+  const auto d = zernike_descriptors(m, opt, nullptr, nullptr, &samples);
+  CHECK(samples > 500);
+  CHECK(samples < m.n_vertices() / 3);
+  CHECK(check_sharing(m, opt, samples) >= m.n_vertices() / 2);
+  // the same for any thread count
+  omp_set_num_threads(1);
+  const auto d1 = zernike_descriptors(m, opt);
+  omp_set_num_threads(2);
+  CHECK(d1 == d);
+}
+
+TEST_CASE("descriptor sharing does not cross a crease, and changes nothing where vertices are far apart") {
+  // a dense grid folded by 90 degrees at x = 0.5, one side bumpy: across the fold the normals
+  // differ, so no vertex may take a sample from the other side however close
+  Mesh m = plane_grid(80);
+  for (auto v : m.vertices()) {
+    Vec3 p = m.point(v);
+    p = p[0] <= 0.5 ? Vec3(p[0], p[1], 0.01 * std::sin(30 * p[1]))
+                    : Vec3(0.5, p[1], p[0] - 0.5);
+    m.set_point(v, p);
+  }
+  DescribeOptions opt;
+  opt.absolute_radius = 0.1;
+  opt.share_spacing = 2;  // rho = 0.025, two edges of the grid
+  std::size_t samples = 0;
+  zernike_descriptors(m, opt, nullptr, nullptr, &samples);
+  CHECK(check_sharing(m, opt, samples) > m.n_vertices() / 2);
+  // the bundled bunny's vertices are farther apart than one cell: the exact descriptors
+  Mesh b;
+  read_mesh(bundled_mesh(), b);
+  DescribeOptions one;
+  one.share_spacing = 1;
+  std::size_t all = 0;
+  const auto shared = zernike_descriptors(b, one, nullptr, nullptr, &all);
+  CHECK(all == b.n_vertices());
+  CHECK(shared == zernike_descriptors(b, DescribeOptions{}));
+  DescribeOptions bad;
+  bad.share_spacing = -1;
+  CHECK_THROWS_AS(zernike_descriptors(b, bad), OptionError);
+}
+
+TEST_CASE("shared descriptors do not change when a dense mesh is rotated, translated and scaled") {
+  Mesh m = icosphere(5);
+  for (auto v : m.vertices()) m.set_point(v, m.point(v) * (1 + 0.1 * std::sin(5 * m.point(v)[0])));
+  DescribeOptions opt;
+  opt.share_spacing = 8;
+  const auto d0 = zernike_descriptors(m, opt);
+  const int n = zernike_count(opt.order);
+  const Mesh t = transformed(m, 4u, 0.3, Vec3(1, -2, 5));
+  const auto d1 = zernike_descriptors(t, opt);
+  std::size_t close = 0;
+  for (std::size_t v = 0; v < m.n_vertices(); ++v) close += max_abs_diff(d0, d1, v, n) <= 1e-4;
+  // distances and angles only: rounding can flip a choice at the bounds, rarely
+  INFO("vertices within 1e-4: " << close << " of " << m.n_vertices());
+  CHECK(double(close) / double(m.n_vertices()) >= 0.99);
 }

@@ -168,6 +168,23 @@ TEST_CASE("the coarse descriptors at a sample: sampled rows exact, the rest from
     sab += a * b, saa += a * a, sbb += b * b;
   }
   CHECK(sab / std::sqrt(saa * sbb) > 0.8);
+  // coarse sharing (describe.h's share_spacing at the coarse radius): fewer descriptors, cue 8
+  // still follows the full one, and the option is in the run record
+  FusionOptions shared;
+  shared.coarse_share_spacing = 4;
+  FusionResult rh;
+  const auto ch = fusion_cues(m, shared, &rh);
+  INFO("coarse descriptors shared: " << rh.coarse_samples << " of " << n);
+  CHECK(rh.coarse_samples < n / 2);
+  CHECK(rh.coarse_samples > 0);
+  sab = saa = sbb = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double a = ca[i * kFusionCues + 8], b = ch[i * kFusionCues + 8];
+    sab += a * b, saa += a * a, sbb += b * b;
+  }
+  CHECK(sab / std::sqrt(saa * sbb) > 0.8);
+  fuse(m, shared);
+  CHECK_THAT(run_record(m, "fusion"), Catch::Contains("\"coarse_share_spacing\":4"));
 }
 
 TEST_CASE("fusion refuses what it cannot use") {
@@ -179,6 +196,9 @@ TEST_CASE("fusion refuses what it cannot use") {
   CHECK_THROWS_AS(fuse(m, bad), OptionError);
   bad = FusionOptions();
   bad.coarse_radius = 0;
+  CHECK_THROWS_AS(fuse(m, bad), OptionError);
+  bad = FusionOptions();
+  bad.coarse_share_spacing = -1;
   CHECK_THROWS_AS(fuse(m, bad), OptionError);
   height_prior(m, {0.5, UpAxis::PosY});
   CHECK_THROWS_AS(fuse(m), InputError);  // the map already has the prior mixed in

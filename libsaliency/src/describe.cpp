@@ -92,6 +92,8 @@ void check_options(const DescribeOptions& o) {
   if (o.grid < 2 || o.grid > 256) throw OptionError("describe: grid must be in [2, 256]");
   if (o.order < 0 || o.order > 20) throw OptionError("describe: order must be in [0, 20]");
   if (!std::isfinite(o.no_hit_height)) throw OptionError("describe: no-hit height must be finite");
+  if (!(o.share_spacing >= 0) || !std::isfinite(o.share_spacing))
+    throw OptionError("describe: the share spacing must be >= 0 (grid cells)");
 }
 
 // An in-plane axis that turns with the mesh: the tangential part of the edge to the vertex's
@@ -782,6 +784,52 @@ void Workspace::moments(float* dst) {
   for (int m = 0; m < nm; ++m) dst[m] = static_cast<float>(std::hypot(z_[m], z_[nm + m]));
 }
 
+// Descriptor sharing (describe.h): vertex i's sample, i itself for a sample. Chosen sequentially in
+// index order (an earlier sample within rho with a compatible normal suppresses i), then each
+// other vertex takes its nearest compatible sample among all of them (in parallel: each vertex
+// writes its own entry; ties to the lower index). The samples are kept by grid cell (side rho)
+// in lists, so that a vertex looks at the few samples near it rather than at every vertex.
+std::vector<int> shared_samples(const std::vector<Vec3>& pts, const std::vector<Vec3>& normals, double rho) {
+  constexpr double kMinCos = 0.95;
+  const std::size_t nv = pts.size();
+  const double rho2 = rho * rho;
+  std::vector<int> rep(nv, -1);
+  const detail::PointGrid grid(pts, rho);
+  std::vector<int> head(grid.n_cells(), -1), next(nv, -1);  // each cell's samples, newest first
+  auto near = [&](std::size_t s, std::size_t i) {
+    return (pts[s] - pts[i]).sqrnorm() <= rho2 && OpenMesh::dot(normals[s], normals[i]) >= kMinCos;
+  };
+  for (std::size_t i = 0; i < nv; ++i) {
+    bool covered = false;
+    if (normals[i].sqrnorm() > 0)
+      grid.for_each_cell_near(pts[i], rho, [&](int c) {
+        for (int s = head[static_cast<std::size_t>(c)]; s >= 0 && !covered; s = next[static_cast<std::size_t>(s)])
+          covered = near(static_cast<std::size_t>(s), i);
+      });
+    if (!covered) {
+      rep[i] = static_cast<int>(i);
+      const auto c = static_cast<std::size_t>(grid.cell_id(pts[i]));
+      next[i] = head[c], head[c] = static_cast<int>(i);
+    }
+  }
+  const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(nv);
+#pragma omp parallel for schedule(dynamic, 4096)
+  for (std::ptrdiff_t i = 0; i < n; ++i) {
+    if (rep[i] == i) continue;
+    int best = -1;
+    double best_d2 = 0;
+    grid.for_each_cell_near(pts[i], rho, [&](int c) {
+      for (int s = head[static_cast<std::size_t>(c)]; s >= 0; s = next[static_cast<std::size_t>(s)]) {
+        if (!near(static_cast<std::size_t>(s), static_cast<std::size_t>(i))) continue;
+        const double d2 = (pts[s] - pts[i]).sqrnorm();
+        if (best < 0 || d2 < best_d2 || (d2 == best_d2 && s < best)) best = s, best_d2 = d2;
+      }
+    });
+    rep[i] = best;  // found: the sample that suppressed i is one candidate
+  }
+  return rep;
+}
+
 // Does grid cell begin..end-1 (GridMesh vertices) have a member the selection wants?
 bool any_wanted(const std::vector<unsigned char>& only, const std::vector<int>& order, int begin, int end) {
   for (int k = begin; k < end; ++k)
@@ -797,7 +845,7 @@ namespace {
 // `rows` rows.
 std::vector<float> descriptor_rows(const Mesh& mesh, const DescribeOptions& opt, double* radius_used,
                                    const std::vector<unsigned char>* only, const std::vector<std::ptrdiff_t>* row,
-                                   std::size_t rows) {
+                                   std::size_t rows, std::size_t* samples) {
   check_options(opt);
   if (mesh.n_faces() == 0) throw InputError("describe: the mesh has no faces");
   const std::size_t nv = mesh.n_vertices(), nf = mesh.n_faces();
@@ -813,6 +861,16 @@ std::vector<float> descriptor_rows(const Mesh& mesh, const DescribeOptions& opt,
   const detail::TriangleBVH bvh(pts, tris, large);
   const detail::PointGrid grid(pts, 0.25 * r);
   const std::vector<Vec3> normals = vertex_normals(mesh);
+  // sharing: the samples are the vertices `only` wants; the others' rows are copied at the end
+  std::vector<int> rep;
+  std::vector<unsigned char> sample_flags;
+  if (!only && opt.share_spacing > 0) {
+    rep = shared_samples(pts, normals, opt.share_spacing * 2.0 * r / opt.grid);
+    sample_flags.resize(nv);
+    for (std::size_t i = 0; i < nv; ++i) sample_flags[i] = rep[i] == static_cast<int>(i);
+    only = &sample_flags;
+  }
+  if (samples) *samples = only ? static_cast<std::size_t>(std::count(only->begin(), only->end(), 1)) : nv;
   const std::vector<int>& order = grid.order();
   const GridMesh g = grid_mesh(pts, tris, order, large);
   const Shared sh{mesh, pts, tris, normals, grid, bvh, g, tab, r, 1.0 / r, 2.0f / opt.grid, opt.no_hit_height};
@@ -844,14 +902,21 @@ std::vector<float> descriptor_rows(const Mesh& mesh, const DescribeOptions& opt,
       progress.advance(static_cast<std::size_t>(end - begin));
     }
   }
+  if (!rep.empty()) {
+    const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(nv);
+#pragma omp parallel for schedule(static)
+    for (std::ptrdiff_t i = 0; i < n; ++i)
+      if (rep[i] != i) std::copy_n(&out[static_cast<std::size_t>(rep[i]) * nm], nm, &out[static_cast<std::size_t>(i) * nm]);
+  }
   return out;
 }
 
 }  // namespace
 
 std::vector<float> zernike_descriptors(const Mesh& mesh, const DescribeOptions& opt,
-                                       double* radius_used, const std::vector<unsigned char>* only) {
-  return descriptor_rows(mesh, opt, radius_used, only, nullptr, mesh.n_vertices());
+                                       double* radius_used, const std::vector<unsigned char>* only,
+                                       std::size_t* samples) {
+  return descriptor_rows(mesh, opt, radius_used, only, nullptr, mesh.n_vertices(), samples);
 }
 
 std::vector<float> zernike_descriptors_of(const Mesh& mesh, const DescribeOptions& opt,
@@ -861,13 +926,14 @@ std::vector<float> zernike_descriptors_of(const Mesh& mesh, const DescribeOption
   std::size_t rows = 0;
   for (std::size_t i = 0; i < only.size(); ++i)
     if (only[i]) row[i] = static_cast<std::ptrdiff_t>(rows++);
-  return descriptor_rows(mesh, opt, nullptr, &only, &row, rows);
+  return descriptor_rows(mesh, opt, nullptr, &only, &row, rows, nullptr);
 }
 
 double describe(Mesh& mesh, const DescribeOptions& opt) {
   Timer timer;
   double r = 0;
-  const std::vector<float> d = zernike_descriptors(mesh, opt, &r);
+  std::size_t samples = 0;
+  const std::vector<float> d = zernike_descriptors(mesh, opt, &r, nullptr, &samples);
   const int nm = zernike_count(opt.order);
   auto h = props::get_or_add(mesh, props::zernike);
   const std::ptrdiff_t nv = static_cast<std::ptrdiff_t>(mesh.n_vertices());
@@ -884,12 +950,16 @@ double describe(Mesh& mesh, const DescribeOptions& opt) {
       .option("order", opt.order)
       .option("no_hit_height", opt.no_hit_height)
       .option("include_large_faces", opt.include_large_faces)
+      .option("share_spacing", opt.share_spacing)
       .result("mesh_scale", mesh_scale(mesh))
+      .result("samples", static_cast<long long>(samples))
       .result("radius_used", r)
       .result("descriptor_length", nm);  // no timings: same input, same bytes
   store_run_record(mesh, rec);
   std::ostringstream msg;
-  msg << "describe: " << mesh.n_vertices() << " vertices, R = " << r << ", " << timer.seconds() << " s";
+  msg << "describe: " << mesh.n_vertices() << " vertices";
+  if (samples != mesh.n_vertices()) msg << " (" << samples << " descriptors, shared)";
+  msg << ", R = " << r << ", " << timer.seconds() << " s";
   log_info(msg.str());
   return r;
 }

@@ -187,7 +187,8 @@ std::string options_text(const DescribeOptions& o) {
   return "radius=" + fmt(o.radius) + ";absolute_radius=" + fmt(o.absolute_radius) +
          ";reading=" + std::to_string(int(o.reading)) + ";grid=" + std::to_string(o.grid) +
          ";order=" + std::to_string(o.order) + ";no_hit_height=" + fmt(o.no_hit_height) +
-         ";include_large_faces=" + std::to_string(int(o.include_large_faces)) + ";";
+         ";include_large_faces=" + std::to_string(int(o.include_large_faces)) +
+         ";share_spacing=" + fmt(o.share_spacing) + ";";
 }
 
 std::string options_text(const SegmentOptions& o) {

@@ -32,6 +32,8 @@ void check_options(const FusionOptions& o) {
     if (!std::isfinite(w)) throw OptionError("fusion: every weight must be finite");
   if (!(o.coarse_radius > 0) || !std::isfinite(o.coarse_radius))
     throw OptionError("fusion: the coarse radius must be a positive number");
+  if (!(o.coarse_share_spacing >= 0) || !std::isfinite(o.coarse_share_spacing))
+    throw OptionError("fusion: the coarse share spacing must be >= 0 (grid cells)");
   if (o.coarse_max_vertices < 1 || o.coarse_samples < 1)
     throw OptionError("fusion: the coarse descriptors need at least 1 vertex");
 }
@@ -254,8 +256,8 @@ Field coarse_descriptors(const Mesh& mesh, const FusionOptions& o, std::size_t* 
   Field f;
   f.d = static_cast<std::size_t>(zernike_count(d.order));
   if (nv <= o.coarse_max_vertices) {
-    *samples = nv;
-    f.rows = zernike_descriptors(mesh, d);
+    d.share_spacing = o.coarse_share_spacing;
+    f.rows = zernike_descriptors(mesh, d, nullptr, nullptr, samples);
     return f;
   }
   const std::size_t stride = (nv + o.coarse_samples - 1) / o.coarse_samples;
@@ -543,6 +545,7 @@ FusionResult fuse(Mesh& mesh, const FusionOptions& o) {
   rec.option("coarse_radius", o.coarse_radius)
       .option("coarse_max_vertices", static_cast<long long>(o.coarse_max_vertices))
       .option("coarse_samples", static_cast<long long>(o.coarse_samples))
+      .option("coarse_share_spacing", o.coarse_share_spacing)
       .result("coarse_samples", static_cast<long long>(res.coarse_samples))
       .result("min_value", res.min_value)
       .result("max_value", res.max_value);

@@ -23,6 +23,15 @@ public:
   /// Cells: cell c holds order()[cell_begin(c) .. cell_begin(c + 1)).
   std::size_t n_cells() const { return start_.size() - 1; }
   int cell_begin(std::size_t c) const { return start_[c]; }
+  /// The cell a position falls in (clamped to the grid).
+  int cell_id(const Vec3& p) const {
+    const auto c = cell_of(p);
+    return (c[2] * dims_[1] + c[1]) * dims_[0] + c[0];
+  }
+  /// Calls f(cell) for every cell the box q ± radius overlaps, in a fixed order: with
+  /// cell_id, a caller keeps its own points by cell.
+  template <class F>
+  void for_each_cell_near(const Vec3& q, double radius, F&& f) const;
 
 private:
   std::array<int, 3> cell_of(const Vec3& p) const;
@@ -47,6 +56,16 @@ void PointGrid::for_each_within(const Vec3& q, double radius, F&& f) const {
         const Vec3 d = sorted_[k] - q;
         if (d[0] * d[0] + d[1] * d[1] + d[2] * d[2] <= r2) f(order_[k]);
       }
+    }
+}
+
+template <class F>
+void PointGrid::for_each_cell_near(const Vec3& q, double radius, F&& f) const {
+  const auto a = cell_of(q - Vec3(radius, radius, radius)), b = cell_of(q + Vec3(radius, radius, radius));
+  for (int z = a[2]; z <= b[2]; ++z)
+    for (int y = a[1]; y <= b[1]; ++y) {
+      const int row = (z * dims_[1] + y) * dims_[0];
+      for (int x = a[0]; x <= b[0]; ++x) f(row + x);
     }
 }
 

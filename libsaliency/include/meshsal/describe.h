@@ -16,6 +16,15 @@
 // Vertices with no usable normal (no incident face, or only zero-area ones) take the normal of
 // the nearby surface: the area-weighted normal of the candidate triangles. If that is zero too the
 // descriptor is that of an empty neighbourhood (every cell at no_hit_height), never NaN.
+//
+// Sharing (`share_spacing` s > 0). The height map cannot tell apart two centres much closer than
+// one of its cells, yet on a dense mesh a cell holds many vertices (about 6 at a million vertices
+// and the default r): each one costs a full height map over the ~2 500 triangles within R. With
+// sharing, samples are chosen in vertex index order: a vertex becomes a sample unless an earlier
+// sample lies within s cells of it (Euclidean) with a normal whose cosine to its own is >= 0.95;
+// vertices without a normal are always samples. Every other vertex takes the descriptor of its
+// nearest such sample (ties: the lower index). Distances and angles only: the choice turns with
+// the mesh. On a mesh whose vertices are farther apart than s cells nothing changes.
 #pragma once
 
 #include <meshsal/mesh.h>
@@ -38,6 +47,10 @@ struct DescribeOptions {
   int order = 8;                   ///< highest Zernike order (paper: 8, giving 25 moduli)
   double no_hit_height = 1.5;      ///< height of a cell whose line meets no triangle, in units of R
   bool include_large_faces = true; ///< also use faces longer than R that pass within R
+  /// Descriptor sharing on dense meshes, in grid cells (2R / grid): a vertex within this distance
+  /// of a sample whose normal is within ~18° of its own takes that sample's descriptor (see
+  /// below). 0 = every vertex its own descriptor (the paper).
+  double share_spacing = 0.0;
 };
 
 /// Number of moments (and descriptor length) for an order: 25 for 8.
@@ -68,14 +81,16 @@ double zernike_radial(int p, int q, double rho);
 double describe(Mesh& mesh, const DescribeOptions& options = {});
 
 /// The same computation without touching the mesh's properties: row-major n_vertices × n. With
-/// `only` (one flag per vertex), just the flagged vertices' rows are computed (the same values as
-/// without it); the others are 0.
+/// `only` (one flag per vertex), just the flagged vertices' rows are computed, each its own
+/// descriptor (share_spacing is not applied: the values of share_spacing = 0); the others are 0.
+/// `samples`, when given, receives the number of descriptors computed.
 std::vector<float> zernike_descriptors(const Mesh& mesh, const DescribeOptions& options,
                                        double* radius_used = nullptr,
-                                       const std::vector<unsigned char>* only = nullptr);
+                                       const std::vector<unsigned char>* only = nullptr,
+                                       std::size_t* samples = nullptr);
 
 /// The flagged vertices' descriptors only, row-major (number flagged) × n, in ascending vertex
-/// order: the same values as zernike_descriptors's rows, without the zero rows of the others.
+/// order: the same values as zernike_descriptors's rows with `only`, without the others' zero rows.
 std::vector<float> zernike_descriptors_of(const Mesh& mesh, const DescribeOptions& options,
                                           const std::vector<unsigned char>& only);
 

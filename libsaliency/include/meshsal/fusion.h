@@ -73,6 +73,9 @@ struct FusionOptions {
   double coarse_radius = 0.06;              ///< coarse descriptor radius, fraction of mesh_scale
   std::size_t coarse_max_vertices = 30000;  ///< up to this many vertices, coarse descriptors at all
   std::size_t coarse_samples = 3000;        ///< above it, at this many (every k-th vertex)
+  /// Up to coarse_max_vertices: the coarse descriptors' sharing (DescribeOptions::share_spacing,
+  /// in the coarse grid's cells); 0 = each vertex its own.
+  double coarse_share_spacing = 0.0;
 };
 
 struct FusionResult {
