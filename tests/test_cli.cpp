@@ -102,7 +102,7 @@ TEST_CASE("help: --help documents every option with its default from the library
   std::string help;
   REQUIRE(run_command(app("meshsal-describe") + " --help", &help) == 0);
   for (const char* s : {"--radius", "0.015", "--grid", "16", "--order", "8", "--radius-reading",
-                        "--no-hit-height", "1.5", "--threads", "--quiet", "--verbose"})
+                        "--no-hit-height", "1.5", "--share-spacing", "--threads", "--quiet", "--verbose"})
     CHECK_THAT(help, Catch::Contains(s));
   // the options beyond the paper, in the all-in-one and in the stages that use them
   REQUIRE(run_command(app("meshsal") + " --help", &help) == 0);
@@ -114,7 +114,7 @@ TEST_CASE("help: --help documents every option with its default from the library
   for (const char* tool : {"meshsal", "meshsal-smooth", "meshsal-eval"}) {
     REQUIRE(run_command(app(tool) + " --help", &help) == 0);
     for (const char* s : {"--preset", "NAME=default", "--fusion-weights", "--coarse-radius", "0.06",
-                          "--coarse-max-vertices", "30000", "--coarse-samples", "3000"})
+                          "--coarse-max-vertices", "30000", "--coarse-samples", "3000", "--coarse-share-spacing"})
       CHECK_THAT(help, Catch::Contains(s));
   }
   CHECK_THAT(help, Catch::Contains("--train-fusion"));  // meshsal-eval's
