@@ -870,7 +870,9 @@ std::vector<float> descriptor_rows(const Mesh& mesh, const DescribeOptions& opt,
     for (std::size_t i = 0; i < nv; ++i) sample_flags[i] = rep[i] == static_cast<int>(i);
     only = &sample_flags;
   }
-  if (samples) *samples = only ? static_cast<std::size_t>(std::count(only->begin(), only->end(), 1)) : nv;
+  if (samples)
+    *samples = only ? static_cast<std::size_t>(nv - static_cast<std::size_t>(std::count(only->begin(), only->end(), 0)))
+                    : nv;
   const std::vector<int>& order = grid.order();
   const GridMesh g = grid_mesh(pts, tris, order, large);
   const Shared sh{mesh, pts, tris, normals, grid, bvh, g, tab, r, 1.0 / r, 2.0f / opt.grid, opt.no_hit_height};
