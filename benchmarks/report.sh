@@ -137,12 +137,12 @@ emit "| growth exponent$2 | describe | segment | saliency | smooth | fusion | to
 emit "|---|---|---|---|---|---|---|---|"
 printf '%s\n' "${rows[@]}" | awk -F'|' '
   { n[NR] = $3 + 0; for (c = 4; c <= 9; ++c) t[NR, c] = $c + 0; t[NR, 11] = $11 + 0; lab[NR] = $2 }
-  function slope(a, b, c) { return (t[a,c] > 0 && t[b,c] > 0) ? log(t[b,c] / t[a,c]) / log(n[b] / n[a]) : 0 }
+  function slope(a, b, c) { return (t[a,c] > 0 && t[b,c] > 0) ? sprintf("%.2f", log(t[b,c] / t[a,c]) / log(n[b] / n[a])) : "-" }
   END {
     cols = "4 5 6 7 8 9 11"; split(cols, cs, " ")
     for (i = 2; i <= NR; ++i) {
       line = "| " lab[i-1] " -> " lab[i] " |"
-      for (k = 1; k <= 7; ++k) line = line sprintf(" %.2f |", slope(i-1, i, cs[k]))
+      for (k = 1; k <= 7; ++k) line = line " " slope(i-1, i, cs[k]) " |"
       print line
     }
     if (NR > 2) {
@@ -150,7 +150,7 @@ printf '%s\n' "${rows[@]}" | awk -F'|' '
       for (k = 1; k <= 7; ++k) {
         c = cs[k]; sx = sy = sxx = sxy = 0; m = 0
         for (i = 1; i <= NR; ++i) if (t[i,c] > 0) { x = log(n[i]); y = log(t[i,c]); sx += x; sy += y; sxx += x*x; sxy += x*y; ++m }
-        line = line sprintf(" %.2f |", (m > 1) ? (m*sxy - sx*sy) / (m*sxx - sx*sx) : 0)
+        line = line ((m > 1) ? sprintf(" %.2f |", (m*sxy - sx*sy) / (m*sxx - sx*sx)) : " - |")
       }
       print line
     }
