@@ -93,7 +93,7 @@ void check_options(const DescribeOptions& o) {
   if (o.order < 0 || o.order > 20) throw OptionError("describe: order must be in [0, 20]");
   if (!std::isfinite(o.no_hit_height)) throw OptionError("describe: no-hit height must be finite");
   if (!(o.share_spacing >= 0) || !std::isfinite(o.share_spacing))
-    throw OptionError("describe: the share spacing must be >= 0 (grid cells)");
+    throw OptionError("describe: the share spacing must be a finite number >= 0 (grid cells)");
 }
 
 // An in-plane axis that turns with the mesh: the tangential part of the edge to the vertex's
@@ -427,13 +427,16 @@ class Workspace {
       : sh_(sh), vstamp_(nv, -1), fstamp_(nf, -1), local_(nv), best_abs_(sh.tab.nc + 1), height_(sh.tab.nc + 1),
         height_d_(sh.tab.nc), acc_(2 * sh.tab.nm), z_(2 * sh.tab.nm) {}
 
-  // Grid cell cell_id's members are GridMesh vertices begin..end-1. Gathers the vertices within
-  // R + (the cell's radius) of the cell's centre (the first n_near local vertices: only these can
-  // be within R of a member) and their small faces, as 3 local vertex ids each, in the order of
-  // the vertices' face lists; then, with include_large_faces, the large faces within that reach
-  // (local faces first_large.. , their corners appended to the local vertices); and the local
-  // vertices' positions relative to the centre in units of R (float). Sizes the per-member scratch.
-  void gather(std::ptrdiff_t cell_id, int begin, int end);
+  // Grid cell cell_id's members are GridMesh vertices begin..end-1, of which those `wanted` (by
+  // mesh vertex; null: all) get a descriptor. Gathers the vertices within R + (the farthest wanted
+  // member's distance) of the centre of the members' bounding box (the first n_near local
+  // vertices: only these can be within R of a wanted member) and their small faces, as 3 local
+  // vertex ids each, in the order of the vertices' face lists; then, with include_large_faces,
+  // the large faces within that reach (local faces first_large.. , their corners appended to the
+  // local vertices); and the local vertices' positions relative to the centre in units of R
+  // (float). Sizes the per-member scratch. A smaller reach drops only what no wanted member can
+  // use and keeps the order of the rest, so the descriptors are the same bits.
+  void gather(std::ptrdiff_t cell_id, int begin, int end, const unsigned char* wanted);
 
   // Member m's frame (projection onto the grid in cell units, heights in units of R, see Frame):
   // the normal is the vertex's, or for an isolated or zero-area vertex the nearby surface's; the
@@ -480,13 +483,18 @@ class Workspace {
   Eigen::VectorXd z_;
 };
 
-void Workspace::gather(std::ptrdiff_t cell_id, int begin, int end) {
+void Workspace::gather(std::ptrdiff_t cell_id, int begin, int end, const unsigned char* wanted) {
   const GridMesh& g = sh_.g;
   const int stamp = static_cast<int>(cell_id);
   Vec3 lo = g.pts[begin], hi = lo;
   for (int k = begin; k < end; ++k) lo.minimize(g.pts[k]), hi.maximize(g.pts[k]);
   centre_ = 0.5 * (lo + hi);
-  const double reach = sh_.r + 0.5 * (hi - lo).norm();
+  // far enough for every wanted member: R beyond the farthest one from the centre (plus 1e-6 R, so
+  // that float rounding in the members' own "within R" tests cannot reach past the gathering)
+  double farthest = 0;
+  for (int k = begin; k < end; ++k)
+    if (!wanted || wanted[sh_.grid.order()[k]]) farthest = std::max(farthest, (g.pts[k] - centre_).norm());
+  const double reach = sh_.r * (1 + 1e-6) + farthest;
   local_vertices_.clear();
   local_faces_.clear();
   large_local_.clear();
@@ -890,7 +898,7 @@ std::vector<float> descriptor_rows(const Mesh& mesh, const DescribeOptions& opt,
       const int begin = grid.cell_begin(cell_id), end = grid.cell_begin(cell_id + 1);
       if (begin == end) continue;
       if (!only || any_wanted(*only, order, begin, end)) {  // else the cell gathers nothing
-        ws.gather(cell_id, begin, end);
+        ws.gather(cell_id, begin, end, only ? only->data() : nullptr);
         for (int m = begin; m < end; ++m) {
           const int vi = order[m];
           if (only && !(*only)[static_cast<std::size_t>(vi)]) continue;  // its row stays 0

@@ -33,7 +33,7 @@ void check_options(const FusionOptions& o) {
   if (!(o.coarse_radius > 0) || !std::isfinite(o.coarse_radius))
     throw OptionError("fusion: the coarse radius must be a positive number");
   if (!(o.coarse_share_spacing >= 0) || !std::isfinite(o.coarse_share_spacing))
-    throw OptionError("fusion: the coarse share spacing must be >= 0 (grid cells)");
+    throw OptionError("fusion: the coarse share spacing must be a finite number >= 0 (grid cells)");
   if (o.coarse_max_vertices < 1 || o.coarse_samples < 1)
     throw OptionError("fusion: the coarse descriptors need at least 1 vertex");
 }
