@@ -61,25 +61,35 @@ std::vector<double> corner_areas(const Mesh& mesh) {
   return a;
 }
 
-// One row of the contrast sums: Σ_j a_j exp(−d2_j·inv_h) and Σ_j a_j sqrt(d2_j), in 8 fixed lanes
-// (j mod 8) added in lane order, so that both clones give the same bits.
+// One tile of the contrast sums, d2 column-major nj × ni (column i: patch i's squared distances
+// to the tile's nj patches j, contiguous): for each i, Σ_j a_j exp(−d2·inv_h) and Σ_j a_j sqrt(d2)
+// into rd[i], rc[i], in 8 fixed lanes (j mod 8) added in lane order, so that every clone gives the
+// same bits; with `cols`, also for each j the sums over i (weights ai) into cd[j], cc[j], i in
+// order. Each entry's exp and sqrt serve both sums: the distances are symmetric, so a tile off
+// the diagonal counts for both of its blocks.
 MESHSAL_AVX2_CLONES
-void contrast_row(std::ptrdiff_t n, const double* __restrict d2, const double* __restrict a, double inv_h,
-                  double* density, double* contrast) {
-  double dens[8] = {0, 0, 0, 0, 0, 0, 0, 0}, con[8] = {0, 0, 0, 0, 0, 0, 0, 0};
-  std::ptrdiff_t j = 0;
-  for (; j + 8 <= n; j += 8)
-    for (int l = 0; l < 8; ++l) {
-      dens[l] += a[j + l] * detail::exp_nonpositive(-d2[j + l] * inv_h);
-      con[l] += a[j + l] * std::sqrt(d2[j + l]);
+void contrast_tile(std::ptrdiff_t ni, std::ptrdiff_t nj, const double* __restrict d2, const double* __restrict ai,
+                   const double* __restrict aj, double inv_h, bool cols, double* __restrict rd, double* __restrict rc,
+                   double* __restrict cd, double* __restrict cc) {
+  constexpr std::ptrdiff_t kMax = 128;
+  double e[kMax], q[kMax];
+  for (std::ptrdiff_t j = 0; j < nj; ++j) cd[j] = 0, cc[j] = 0;
+  for (std::ptrdiff_t i = 0; i < ni; ++i) {
+    const double* col = d2 + i * nj;
+    for (std::ptrdiff_t j = 0; j < nj; ++j) e[j] = detail::exp_nonpositive(-col[j] * inv_h), q[j] = std::sqrt(col[j]);
+    double dens[8] = {0, 0, 0, 0, 0, 0, 0, 0}, con[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+    std::ptrdiff_t j = 0;
+    for (; j + 8 <= nj; j += 8)
+      for (int l = 0; l < 8; ++l) dens[l] += aj[j + l] * e[j + l], con[l] += aj[j + l] * q[j + l];
+    for (int l = 0; j < nj; ++j, ++l) dens[l] += aj[j] * e[j], con[l] += aj[j] * q[j];
+    double ds = 0, cs = 0;
+    for (int l = 0; l < 8; ++l) ds += dens[l], cs += con[l];
+    rd[i] = ds, rc[i] = cs;
+    if (cols) {
+      const double w = ai[i];
+      for (std::ptrdiff_t k = 0; k < nj; ++k) cd[k] += w * e[k], cc[k] += w * q[k];
     }
-  for (int l = 0; j < n; ++j, ++l) {
-    dens[l] += a[j] * detail::exp_nonpositive(-d2[j] * inv_h);
-    con[l] += a[j] * std::sqrt(d2[j]);
   }
-  double ds = 0, cs = 0;
-  for (int l = 0; l < 8; ++l) ds += dens[l], cs += con[l];
-  *density = ds, *contrast = cs;
 }
 
 // The patch-level cues of one descriptor field (row-major n × d, per mesh vertex): per vertex the
@@ -139,9 +149,9 @@ ScaleCues scale_cues(const Field& f, const std::vector<int>& patch, int n_patche
   double total = 0;
   for (double a : pa) total += a;
   if (!(total > 0)) total = 1;
-  // squared distances between patch means, as products of blocks of kBlock rows with all rows
-  // (the blocks are fixed, so every entry's sum is the same for any thread count); h is the median
-  // over the pairs (i, j > i) of every k-th row i (all rows up to 1 000 patches)
+  // squared distances between patch means, as matrix products of fixed blocks (so every entry's
+  // sum is the same for any thread count); h is the median over the pairs (i, j > i) of every
+  // k-th row i (all rows up to 1 000 patches), from products of kBlock sampled rows with all rows
   const Eigen::VectorXd sq = Z.rowwise().squaredNorm();
   const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(np);
   constexpr std::ptrdiff_t kBlock = 64;
@@ -188,28 +198,57 @@ ScaleCues scale_cues(const Field& f, const std::vector<int>& patch, int n_patche
     h = *mid > 0 ? *mid : 1.0;
   }
   c.rarity.assign(np, 0.0), c.global.assign(np, 0.0), c.local.assign(np, 0.0);
+  // the contrast sums by tiles of kTile × kTile patch pairs, each tile I <= J once (the distances
+  // are symmetric): tile (I, J) gives block I's partial sums over block J and, off the diagonal,
+  // block J's over block I. part[(I·nb + J)·kTile + r] holds block I's row r's sums over block J;
+  // each row adds its nb partial sums in block order, so the bits are the same for any thread count
+  constexpr std::ptrdiff_t kTile = 128;
+  const std::ptrdiff_t nb = (n + kTile - 1) / kTile;
+  std::vector<double> part_d(static_cast<std::size_t>(nb * nb * kTile), 0.0), part_c(part_d.size(), 0.0);
+  std::vector<std::pair<std::ptrdiff_t, std::ptrdiff_t>> tiles;
+  for (std::ptrdiff_t I = 0; I < nb; ++I)
+    for (std::ptrdiff_t J = I; J < nb; ++J) tiles.emplace_back(I, J);
+  const std::ptrdiff_t n_tiles = static_cast<std::ptrdiff_t>(tiles.size());
+  const double inv_h = 1.0 / h;
 #pragma omp parallel
   {
-    Eigen::MatrixXd rows_z, d2;
+    Eigen::MatrixXd zi, zj, d2;
+#pragma omp for schedule(dynamic, 4)
+    for (std::ptrdiff_t t = 0; t < n_tiles; ++t) {
+      const std::ptrdiff_t I = tiles[static_cast<std::size_t>(t)].first, J = tiles[static_cast<std::size_t>(t)].second;
+      const std::ptrdiff_t i0 = I * kTile, ni = std::min(kTile, n - i0), j0 = J * kTile, nj = std::min(kTile, n - j0);
+      gather(all.data() + i0, ni, zi);
+      gather(all.data() + j0, nj, zj);
+      d2.noalias() = zj * zi.transpose();  // nj × ni: column r is patch i0 + r against block J
+      for (std::ptrdiff_t r = 0; r < ni; ++r) {
+        double* col = d2.col(r).data();
+        const double si = sq[i0 + r];
+        for (std::ptrdiff_t k = 0; k < nj; ++k) col[k] = std::max(0.0, si + sq[j0 + k] - 2.0 * col[k]);
+      }
+      const auto at = [&](std::ptrdiff_t a, std::ptrdiff_t b) { return static_cast<std::size_t>((a * nb + b) * kTile); };
+      contrast_tile(ni, nj, d2.data(), pa.data() + i0, pa.data() + j0, inv_h, I != J, &part_d[at(I, J)],
+                    &part_c[at(I, J)], &part_d[at(J, I)], &part_c[at(J, I)]);
+    }
+  }
+#pragma omp parallel
+  {
     Eigen::VectorXd m(static_cast<Eigen::Index>(d));
 #pragma omp for schedule(static)
-    for (std::ptrdiff_t b = 0; b < (n + kBlock - 1) / kBlock; ++b) {
-      const std::ptrdiff_t i0 = b * kBlock, nb_rows = std::min(kBlock, n - i0);
-      gather(all.data() + i0, nb_rows, rows_z);
-      block_d2(rows_z, all.data() + i0, d2);
-      for (std::ptrdiff_t r = 0; r < nb_rows; ++r) {
-        const std::ptrdiff_t i = i0 + r;
-        double dens = 0, con = 0;
-        contrast_row(n, d2.col(r).data(), pa.data(), 1.0 / h, &dens, &con);
-        c.rarity[static_cast<std::size_t>(i)] = -std::log(dens / total + 1e-300);
-        c.global[static_cast<std::size_t>(i)] = con / total;
-        const auto& nb = ring2[static_cast<std::size_t>(i)];
-        if (!nb.empty()) {
-          m.setZero();
-          for (int j : nb) m += Z.row(j).transpose();
-          m /= static_cast<double>(nb.size());
-          c.local[static_cast<std::size_t>(i)] = (Z.row(i).transpose() - m).norm();
-        }
+    for (std::ptrdiff_t i = 0; i < n; ++i) {
+      const std::ptrdiff_t I = i / kTile, r = i % kTile;
+      double dens = 0, con = 0;
+      for (std::ptrdiff_t J = 0; J < nb; ++J) {
+        dens += part_d[static_cast<std::size_t>((I * nb + J) * kTile + r)];
+        con += part_c[static_cast<std::size_t>((I * nb + J) * kTile + r)];
+      }
+      c.rarity[static_cast<std::size_t>(i)] = -std::log(dens / total + 1e-300);
+      c.global[static_cast<std::size_t>(i)] = con / total;
+      const auto& nb2 = ring2[static_cast<std::size_t>(i)];
+      if (!nb2.empty()) {
+        m.setZero();
+        for (int j : nb2) m += Z.row(j).transpose();
+        m /= static_cast<double>(nb2.size());
+        c.local[static_cast<std::size_t>(i)] = (Z.row(i).transpose() - m).norm();
       }
     }
   }
