@@ -64,16 +64,16 @@ std::vector<double> corner_areas(const Mesh& mesh) {
 // One tile of the contrast sums, d2 column-major nj × ni (column i: patch i's squared distances
 // to the tile's nj patches j, contiguous): for each i, Σ_j a_j exp(−d2·inv_h) and Σ_j a_j sqrt(d2)
 // into rd[i], rc[i], in 8 fixed lanes (j mod 8) added in lane order, so that every clone gives the
-// same bits; with `cols`, also for each j the sums over i (weights ai) into cd[j], cc[j], i in
-// order. Each entry's exp and sqrt serve both sums: the distances are symmetric, so a tile off
-// the diagonal counts for both of its blocks.
+// same bits; when cd is not null, also for each j the sums over i (weights ai) into cd[j], cc[j],
+// i in order. Each entry's exp and sqrt serve both sums: the distances are symmetric, so a tile
+// off the diagonal counts for both of its blocks. e and q: scratch of nj doubles.
 MESHSAL_AVX2_CLONES
 void contrast_tile(std::ptrdiff_t ni, std::ptrdiff_t nj, const double* __restrict d2, const double* __restrict ai,
-                   const double* __restrict aj, double inv_h, bool cols, double* __restrict rd, double* __restrict rc,
-                   double* __restrict cd, double* __restrict cc) {
-  constexpr std::ptrdiff_t kMax = 128;
-  double e[kMax], q[kMax];
-  for (std::ptrdiff_t j = 0; j < nj; ++j) cd[j] = 0, cc[j] = 0;
+                   const double* __restrict aj, double inv_h, double* __restrict rd, double* __restrict rc,
+                   double* __restrict cd, double* __restrict cc, double* __restrict e, double* __restrict q) {
+  const bool cols = cd != nullptr;
+  if (cols)
+    for (std::ptrdiff_t j = 0; j < nj; ++j) cd[j] = 0, cc[j] = 0;
   for (std::ptrdiff_t i = 0; i < ni; ++i) {
     const double* col = d2 + i * nj;
     for (std::ptrdiff_t j = 0; j < nj; ++j) e[j] = detail::exp_nonpositive(-col[j] * inv_h), q[j] = std::sqrt(col[j]);
@@ -202,7 +202,9 @@ ScaleCues scale_cues(const Field& f, const std::vector<int>& patch, int n_patche
   // are symmetric): tile (I, J) gives block I's partial sums over block J and, off the diagonal,
   // block J's over block I. part[(I·nb + J)·kTile + r] holds block I's row r's sums over block J;
   // each row adds its nb partial sums in block order, so the bits are the same for any thread count
-  constexpr std::ptrdiff_t kTile = 128;
+  // (128 rows a tile up to 8 192 patches; beyond, at most 64 blocks, so that the partial sums
+  // take 64² · kTile · 16 bytes, ~1 KB a patch)
+  const std::ptrdiff_t kTile = std::max<std::ptrdiff_t>(128, ((n + 63) / 64 + 7) / 8 * 8);
   const std::ptrdiff_t nb = (n + kTile - 1) / kTile;
   std::vector<double> part_d(static_cast<std::size_t>(nb * nb * kTile), 0.0), part_c(part_d.size(), 0.0);
   std::vector<std::pair<std::ptrdiff_t, std::ptrdiff_t>> tiles;
@@ -213,6 +215,7 @@ ScaleCues scale_cues(const Field& f, const std::vector<int>& patch, int n_patche
 #pragma omp parallel
   {
     Eigen::MatrixXd zi, zj, d2;
+    std::vector<double> e(static_cast<std::size_t>(kTile)), q(static_cast<std::size_t>(kTile));
 #pragma omp for schedule(dynamic, 4)
     for (std::ptrdiff_t t = 0; t < n_tiles; ++t) {
       const std::ptrdiff_t I = tiles[static_cast<std::size_t>(t)].first, J = tiles[static_cast<std::size_t>(t)].second;
@@ -226,8 +229,8 @@ ScaleCues scale_cues(const Field& f, const std::vector<int>& patch, int n_patche
         for (std::ptrdiff_t k = 0; k < nj; ++k) col[k] = std::max(0.0, si + sq[j0 + k] - 2.0 * col[k]);
       }
       const auto at = [&](std::ptrdiff_t a, std::ptrdiff_t b) { return static_cast<std::size_t>((a * nb + b) * kTile); };
-      contrast_tile(ni, nj, d2.data(), pa.data() + i0, pa.data() + j0, inv_h, I != J, &part_d[at(I, J)],
-                    &part_c[at(I, J)], &part_d[at(J, I)], &part_c[at(J, I)]);
+      contrast_tile(ni, nj, d2.data(), pa.data() + i0, pa.data() + j0, inv_h, &part_d[at(I, J)], &part_c[at(I, J)],
+                    I != J ? &part_d[at(J, I)] : nullptr, I != J ? &part_c[at(J, I)] : nullptr, e.data(), q.data());
     }
   }
 #pragma omp parallel
