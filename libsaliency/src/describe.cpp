@@ -804,15 +804,17 @@ std::vector<int> shared_samples(const std::vector<Vec3>& pts, const std::vector<
   std::vector<int> rep(nv, -1);
   const detail::PointGrid grid(pts, rho);
   std::vector<int> head(grid.n_cells(), -1), next(nv, -1);  // each cell's samples, newest first
-  auto near = [&](std::size_t s, std::size_t i) {
-    return (pts[s] - pts[i]).sqrnorm() <= rho2 && OpenMesh::dot(normals[s], normals[i]) >= kMinCos;
+  // sample s's squared distance to vertex i when s may serve i, else -1
+  auto serves = [&](std::size_t s, std::size_t i) {
+    const double d2 = (pts[s] - pts[i]).sqrnorm();
+    return d2 <= rho2 && OpenMesh::dot(normals[s], normals[i]) >= kMinCos ? d2 : -1.0;
   };
   for (std::size_t i = 0; i < nv; ++i) {
     bool covered = false;
     if (normals[i].sqrnorm() > 0)
       grid.for_each_cell_near(pts[i], rho, [&](int c) {
         for (int s = head[static_cast<std::size_t>(c)]; s >= 0 && !covered; s = next[static_cast<std::size_t>(s)])
-          covered = near(static_cast<std::size_t>(s), i);
+          covered = serves(static_cast<std::size_t>(s), i) >= 0;
       });
     if (!covered) {
       rep[i] = static_cast<int>(i);
@@ -828,9 +830,8 @@ std::vector<int> shared_samples(const std::vector<Vec3>& pts, const std::vector<
     double best_d2 = 0;
     grid.for_each_cell_near(pts[i], rho, [&](int c) {
       for (int s = head[static_cast<std::size_t>(c)]; s >= 0; s = next[static_cast<std::size_t>(s)]) {
-        if (!near(static_cast<std::size_t>(s), static_cast<std::size_t>(i))) continue;
-        const double d2 = (pts[s] - pts[i]).sqrnorm();
-        if (best < 0 || d2 < best_d2 || (d2 == best_d2 && s < best)) best = s, best_d2 = d2;
+        const double d2 = serves(static_cast<std::size_t>(s), static_cast<std::size_t>(i));
+        if (d2 >= 0 && (best < 0 || d2 < best_d2 || (d2 == best_d2 && s < best))) best = s, best_d2 = d2;
       }
     });
     rep[i] = best;  // found: the sample that suppressed i is one candidate

@@ -169,9 +169,8 @@ ScaleCues scale_cues(const Field& f, const std::vector<int>& patch, int n_patche
     for (std::ptrdiff_t r = 0; r < n_take; ++r) rows_z.row(r) = Z.row(rows[r]);
   };
   const std::ptrdiff_t stride = std::max<std::ptrdiff_t>(1, (n + 999) / 1000);
-  std::vector<std::ptrdiff_t> rows, all(static_cast<std::size_t>(n));
+  std::vector<std::ptrdiff_t> rows;
   for (std::ptrdiff_t i = 0; i < n; i += stride) rows.push_back(i);
-  for (std::ptrdiff_t i = 0; i < n; ++i) all[static_cast<std::size_t>(i)] = i;
   const std::ptrdiff_t n_rows = static_cast<std::ptrdiff_t>(rows.size());
   std::vector<std::size_t> first(rows.size() + 1, 0);
   for (std::size_t r = 0; r < rows.size(); ++r) first[r + 1] = first[r] + static_cast<std::size_t>(n - rows[r] - 1);
@@ -214,15 +213,13 @@ ScaleCues scale_cues(const Field& f, const std::vector<int>& patch, int n_patche
   const double inv_h = 1.0 / h;
 #pragma omp parallel
   {
-    Eigen::MatrixXd zi, zj, d2;
+    Eigen::MatrixXd d2;
     std::vector<double> e(static_cast<std::size_t>(kTile)), q(static_cast<std::size_t>(kTile));
 #pragma omp for schedule(dynamic, 4)
     for (std::ptrdiff_t t = 0; t < n_tiles; ++t) {
       const std::ptrdiff_t I = tiles[static_cast<std::size_t>(t)].first, J = tiles[static_cast<std::size_t>(t)].second;
       const std::ptrdiff_t i0 = I * kTile, ni = std::min(kTile, n - i0), j0 = J * kTile, nj = std::min(kTile, n - j0);
-      gather(all.data() + i0, ni, zi);
-      gather(all.data() + j0, nj, zj);
-      d2.noalias() = zj * zi.transpose();  // nj × ni: column r is patch i0 + r against block J
+      d2.noalias() = Z.middleRows(j0, nj) * Z.middleRows(i0, ni).transpose();  // nj × ni: column r is patch i0 + r
       for (std::ptrdiff_t r = 0; r < ni; ++r) {
         double* col = d2.col(r).data();
         const double si = sq[i0 + r];
