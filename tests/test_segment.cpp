@@ -190,6 +190,85 @@ TEST_CASE("segments and patches nest, are connected and near the requested count
   }
 }
 
+// Farthest-point sampling by its definition, one full Dijkstra (edge lengths) per seed over the
+// vertices on faces: the first seed is the vertex farthest from the lowest one on a face, then a
+// vertex not reached yet (another component; the lowest id) or else the one farthest from every
+// seed; each vertex is labelled by its nearest seed (an equal distance keeps the earlier seed).
+// Ties between equal distances are left to chance here, so it is only compared on meshes whose
+// distances do not tie (real coordinates).
+std::vector<int> voronoi_by_definition(const Mesh& mesh, int parts) {
+  const int n = static_cast<int>(mesh.n_vertices());
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  auto dijkstra = [&](int s) {
+    std::vector<double> d(n, inf);
+    using E = std::pair<double, int>;
+    std::priority_queue<E, std::vector<E>, std::greater<E>> q;
+    d[s] = 0, q.emplace(0.0, s);
+    while (!q.empty()) {
+      auto [dv, v] = q.top();
+      q.pop();
+      if (dv > d[v]) continue;
+      for (auto u : mesh.vv_range(Mesh::VertexHandle(v))) {
+        const double du = dv + (mesh.point(u) - mesh.point(Mesh::VertexHandle(v))).norm();
+        if (du < d[u.idx()]) d[u.idx()] = du, q.emplace(du, u.idx());
+      }
+    }
+    return d;
+  };
+  std::vector<int> on_face;
+  for (auto v : mesh.vertices())
+    if (!mesh.is_isolated(v)) on_face.push_back(v.idx());
+  const std::vector<double> from_first = dijkstra(on_face[0]);
+  int seed = on_face[0];
+  for (int v : on_face)
+    if (from_first[v] > from_first[seed] && from_first[v] < inf) seed = v;
+  std::vector<double> dist(n, inf);
+  std::vector<int> label(n, -1);
+  for (int i = 0; i < parts; ++i) {
+    const std::vector<double> d = dijkstra(seed);
+    for (int v : on_face)
+      if (d[v] < dist[v]) dist[v] = d[v], label[v] = i;
+    int next = -1;
+    for (int v : on_face)
+      if (dist[v] == inf) {
+        next = v;
+        break;
+      }
+    if (next < 0) {
+      next = on_face[0];
+      for (int v : on_face)
+        if (dist[v] > dist[next]) next = v;
+    }
+    seed = next;
+  }
+  return label;
+}
+
+TEST_CASE("the geodesic Voronoi cells are those of farthest-point sampling by its definition") {
+  // the bundled bunny, a moved copy of it (a second component) and a vertex on no face
+  Mesh mesh;
+  read_mesh(test::bundled_mesh(), mesh);
+  const Mesh copy = test::transformed(mesh, 7, 0.8, Vec3(3, 0, 0));
+  const int n = static_cast<int>(mesh.n_vertices());
+  for (auto v : copy.vertices()) mesh.add_vertex(copy.point(v));
+  for (auto f : copy.faces()) {
+    std::vector<Mesh::VertexHandle> vs;
+    for (auto v : copy.fv_range(f)) vs.push_back(Mesh::VertexHandle(v.idx() + n));
+    mesh.add_face(vs);
+  }
+  mesh.add_vertex(Vec3(0, 5, 0));
+  for (int parts : {2, 37, 300}) {
+    const std::vector<int> got = geodesic_voronoi(mesh, parts), want = voronoi_by_definition(mesh, parts);
+    REQUIRE(got.size() == want.size());
+    int differ = 0;
+    for (std::size_t v = 0; v < got.size(); ++v) differ += got[v] != want[v];
+    INFO(parts << " parts");
+    CHECK(differ == 0);
+    CHECK(got.back() == -1);
+    CHECK(*std::max_element(got.begin(), got.end()) == parts - 1);
+  }
+}
+
 TEST_CASE("the segments are a better normalized cut than geodesic Voronoi cells") {
   struct Case {
     const char* name;

@@ -83,15 +83,43 @@ std::vector<SeedNode> seed_nodes(const std::vector<int>& region_of) {
   return state;
 }
 
-std::vector<int> farthest_point_seeds(const VertexGraph& g, const std::vector<double>& edge_cost,
-                                      const std::vector<int>& nodes, int region, int count,
-                                      std::vector<SeedNode>& node) {
+RegionGraph region_graph(const VertexGraph& g, const std::vector<double>& edge_cost,
+                         const std::vector<int>& nodes, int region, std::vector<SeedNode>& node) {
+  RegionGraph r;
+  const int m = static_cast<int>(nodes.size());
+  r.vertex = nodes;
+  for (int l = 0; l < m; ++l) node[nodes[l]].nearest = l;
+  if (m == g.n()) {  // sorted and all of g's vertices: the identity
+    r.start = g.start.data(), r.adj = g.adj.data(), r.cost = edge_cost.data();
+    return r;
+  }
+  std::size_t edges = 0;
+  for (int v : nodes) edges += static_cast<std::size_t>(g.start[v + 1] - g.start[v]);
+  r.own_start.assign(static_cast<std::size_t>(m) + 1, 0);
+  r.own_adj.reserve(edges);
+  r.own_cost.reserve(edges);
+  for (int l = 0; l < m; ++l) {
+    const int v = nodes[l];
+    for (int k = g.start[v]; k < g.start[v + 1]; ++k) {
+      const int u = g.adj[k];
+      if (node[u].region != region) continue;
+      r.own_adj.push_back(node[u].nearest);
+      r.own_cost.push_back(edge_cost[k]);
+    }
+    r.own_start[l + 1] = static_cast<int>(r.own_adj.size());
+  }
+  r.start = r.own_start.data(), r.adj = r.own_adj.data(), r.cost = r.own_cost.data();
+  return r;
+}
+
+std::vector<int> farthest_point_seeds(const RegionGraph& r, int count, std::vector<SeedNode>& node) {
   constexpr double inf = std::numeric_limits<double>::infinity();
-  using Entry = std::pair<double, int>;
+  const int m = r.size();
+  node.assign(static_cast<std::size_t>(m), SeedNode{inf, -1, -1});
   std::vector<int> seeds;
-  if (nodes.empty() || count <= 0) return seeds;
-  count = std::min<int>(count, static_cast<int>(nodes.size()));
-  for (int v : nodes) node[v].dist = inf, node[v].nearest = -1;
+  if (m == 0 || count <= 0) return seeds;
+  count = std::min(count, m);
+  using Entry = std::pair<double, int>;  // distance, local id (ties: the lower vertex id)
 
   // The next seed is the farthest node of the cell with the largest such distance. Each cell
   // keeps the nodes its growth settled (pruned of those taken by later seeds) and its farthest
@@ -125,10 +153,10 @@ std::vector<int> farthest_point_seeds(const VertexGraph& g, const std::vector<do
       front.pop();
       if (d > node[v].dist) continue;
       if (index >= 0) members[index].push_back(v);
-      for (int k = g.start[v]; k < g.start[v + 1]; ++k) {
-        const int u = g.adj[k];
-        const double du = d + edge_cost[k];
-        if (node[u].region == region && du < node[u].dist) {
+      for (int k = r.start[v]; k < r.start[v + 1]; ++k) {
+        const int u = r.adj[k];
+        const double du = d + r.cost[k];
+        if (du < node[u].dist) {
           const int old = node[u].nearest;
           if (old >= 0 && old != index && farthest_node[old] == u) dirty.push_back(old);
           node[u].dist = du;
@@ -144,16 +172,16 @@ std::vector<int> farthest_point_seeds(const VertexGraph& g, const std::vector<do
   // the walk stops at the first owned member nearer than the farthest. The taken members further
   // in are pruned when they outnumber the owned ones, which bounds the lists by 2n in all.
   auto rescan = [&](int c) {
-    std::vector<int>& m = members[c];
-    if (m.size() > 2 * static_cast<std::size_t>(owned[c]) + 64)
-      m.erase(std::remove_if(m.begin(), m.end(), [&](int v) { return node[v].nearest != c; }), m.end());
-    while (!m.empty() && node[m.back()].nearest != c) m.pop_back();
+    std::vector<int>& mc = members[c];
+    if (mc.size() > 2 * static_cast<std::size_t>(owned[c]) + 64)
+      mc.erase(std::remove_if(mc.begin(), mc.end(), [&](int v) { return node[v].nearest != c; }), mc.end());
+    while (!mc.empty() && node[mc.back()].nearest != c) mc.pop_back();
     int best = -1;
-    if (!m.empty() && m.back() != seeds[c]) {  // the seed is the first member
-      best = m.back();
+    if (!mc.empty() && mc.back() != seeds[c]) {  // the seed is the first member
+      best = mc.back();
       const double far = node[best].dist;
-      for (std::size_t i = m.size() - 1; i-- > 1;) {
-        const int v = m[i];
+      for (std::size_t i = mc.size() - 1; i-- > 1;) {
+        const int v = mc[i];
         if (node[v].nearest != c) continue;
         if (node[v].dist < far) break;
         best = v;
@@ -178,26 +206,49 @@ std::vector<int> farthest_point_seeds(const VertexGraph& g, const std::vector<do
     rescan(index);
   };
 
-  // the first seed: the node farthest from nodes[0], an extremity rather than an arbitrary vertex
-  grow(nodes[0], -1);
-  int first = nodes[0];
-  for (int v : nodes)
+  // the first seed: the node farthest from the lowest id, an extremity rather than an arbitrary
+  // vertex (ties: the lowest id)
+  grow(0, -1);
+  int first = 0;
+  for (int v = 1; v < m; ++v)
     if (node[v].dist > node[first].dist && node[v].dist < inf) first = v;
-  for (int v : nodes) node[v].dist = inf, node[v].nearest = -1;
+  for (SeedNode& s : node) s.dist = inf, s.nearest = -1;
 
   add_seed(first);
-  std::size_t unreached = 0;  // nodes not reached yet (another component) come first
+  int unreached = 0;  // nodes not reached yet (another piece) come first, lowest id first
   while (static_cast<int>(seeds.size()) < count) {
-    while (unreached < nodes.size() && node[nodes[unreached]].dist < inf) ++unreached;
-    int next = unreached < nodes.size() ? nodes[unreached] : -1;
+    while (unreached < m && node[unreached].dist < inf) ++unreached;
+    int next = unreached < m ? unreached : -1;
     while (next < 0 && !cells.empty()) {
       const auto [d, c, ver] = cells.top();
       cells.pop();
       if (ver == version[c]) next = farthest_node[c];
     }
-    if (next < 0) break;  // cannot happen while count <= |nodes|, but never loop forever
+    if (next < 0) break;  // cannot happen while count <= size(), but never loop forever
     add_seed(next);
   }
+  return seeds;
+}
+
+std::vector<int> farthest_point_seeds(const VertexGraph& g, const std::vector<double>& edge_cost,
+                                      const std::vector<int>& nodes, int region, int count,
+                                      std::vector<SeedNode>& node) {
+  if (nodes.empty() || count <= 0) return {};
+  const RegionGraph r = region_graph(g, edge_cost, nodes, region, node);
+  std::vector<SeedNode> state;
+  if (r.size() == g.n()) {  // the identity: sample in `node` itself (16 bytes a vertex less)
+    state.swap(node);
+    std::vector<int> seeds = farthest_point_seeds(r, count, state);
+    for (SeedNode& s : state) s.region = region;
+    node.swap(state);
+    return seeds;
+  }
+  std::vector<int> seeds = farthest_point_seeds(r, count, state);
+  for (int l = 0; l < r.size(); ++l) {
+    SeedNode& out = node[r.vertex[l]];
+    out.dist = state[l].dist, out.nearest = state[l].nearest;
+  }
+  for (int& s : seeds) s = r.vertex[s];
   return seeds;
 }
 

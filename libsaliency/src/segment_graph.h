@@ -41,11 +41,43 @@ struct SeedNode {
 /// One SeedNode per vertex, with region = region_of[v].
 std::vector<SeedNode> seed_nodes(const std::vector<int>& region_of);
 
-/// Geodesic farthest-point sampling over `nodes` (sorted vertex ids, all with
-/// node[v].region == region; paths stay inside the region). Returns min(count, |nodes|) seeds,
-/// the first being the node farthest from nodes[0]. On return, for every node, node[v].dist is
-/// its edge-path distance to the nearest seed and node[v].nearest that seed's index in the
-/// result: the geodesic Voronoi partition. Only the nodes' entries are written, so calls on
+/// A region's subgraph under its own numbering: local id l is the l-th lowest vertex id of the
+/// region, so that the geodesic sweeps over a part of the mesh read compact arrays (a segment's
+/// vertices are spread over the whole mesh's arrays) and still break every tie between equal
+/// distances towards the lower vertex id. Only the edges inside the region are kept, in g's order.
+/// A region of every vertex of g is g itself: its rows are read in place, not copied.
+struct RegionGraph {
+  std::vector<int> vertex;  ///< local id -> vertex id of g (increasing)
+  const int* start = nullptr;  ///< compressed rows over local ids: start[0..size()]
+  const int* adj = nullptr;
+  const double* cost = nullptr;  ///< the edge cost of each adj entry
+  int size() const { return static_cast<int>(vertex.size()); }
+
+  RegionGraph() = default;
+  RegionGraph(RegionGraph&&) = default;  // the vectors' buffers move with them: the pointers stay
+  RegionGraph& operator=(RegionGraph&&) = default;
+  RegionGraph(const RegionGraph&) = delete;
+  RegionGraph& operator=(const RegionGraph&) = delete;
+
+  std::vector<int> own_start, own_adj;  ///< the copied rows (empty when read in place)
+  std::vector<double> own_cost;
+};
+
+/// The subgraph of `nodes` (sorted vertex ids: every vertex with node[v].region == region).
+/// node[v].nearest of those vertices is used as scratch (it holds the local id on return); no
+/// other entry is touched, so calls on disjoint regions may run concurrently on one array.
+RegionGraph region_graph(const VertexGraph& g, const std::vector<double>& edge_cost,
+                         const std::vector<int>& nodes, int region, std::vector<SeedNode>& node);
+
+/// Geodesic farthest-point sampling over a region graph. Returns min(count, size()) seeds (local
+/// ids), the first being the node farthest from local id 0 (ties: the lowest id). On return,
+/// state[l].dist is l's edge-path distance to the nearest seed and state[l].nearest that seed's
+/// index in the result: the geodesic Voronoi partition (state[l].region is not used).
+std::vector<int> farthest_point_seeds(const RegionGraph& r, int count, std::vector<SeedNode>& state);
+
+/// The same over `nodes` (sorted vertex ids: every vertex with node[v].region == region; paths
+/// stay inside the region), in g's ids: returns the seeds' vertex ids, and for every node,
+/// node[v].dist and node[v].nearest as above. Only the nodes' entries are written, so calls on
 /// disjoint regions may run concurrently on one array.
 std::vector<int> farthest_point_seeds(const VertexGraph& g, const std::vector<double>& edge_cost,
                                       const std::vector<int>& nodes, int region, int count,

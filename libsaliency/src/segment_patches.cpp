@@ -46,39 +46,54 @@ struct DescriptorCache {
 };
 
 // The patches of one segment (its `members`, sorted). Writes each member's patch index within
-// the segment to node[v].nearest; node[v].dist and cache are scratch (node[v].region is the
-// vertex's segment). Touches only the members, so segments can run in parallel on shared arrays.
+// the segment to node[v].nearest (node[v].region is the vertex's segment). The work runs on the
+// segment's own compact copy of the graph, the points, areas and descriptors, numbered in member
+// order (so every tie between equal keys still goes to the lower vertex id); only the members'
+// entries of `node` are touched, so segments can run in parallel on one array.
 void segment_patches(const VertexGraph& g, int s, const std::vector<int>& members, int count,
-                     const std::vector<float>& z, int dim, double alpha, int iterations,
-                     std::vector<SeedNode>& node, std::vector<DescriptorCache>& cache) {
-  std::vector<int> centre = farthest_point_seeds(g, g.length, members, s, count, node);
+                     const std::vector<float>& z_all, int dim, double alpha, int iterations,
+                     std::vector<SeedNode>& node) {
+  const RegionGraph r = region_graph(g, g.length, members, s, node);
+  const int m = r.size();
+  std::vector<SeedNode> state;
+  std::vector<int> centre = farthest_point_seeds(r, count, state);
   const int n_patches = static_cast<int>(centre.size());
-  std::vector<double> zc(static_cast<std::size_t>(n_patches) * dim);
+  const std::size_t d = static_cast<std::size_t>(dim);
+  std::vector<float> z(static_cast<std::size_t>(m) * d);
+  std::vector<double> area(static_cast<std::size_t>(m));
+  std::vector<Vec3> point(static_cast<std::size_t>(m));
+  for (int l = 0; l < m; ++l) {
+    const int v = members[l];
+    std::copy_n(z_all.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(v) * d), d,
+                z.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(l) * d));
+    area[l] = g.area[v], point[l] = g.point[v];
+  }
+  std::vector<double> zc(static_cast<std::size_t>(n_patches) * d);
   for (int p = 0; p < n_patches; ++p)
-    for (int c = 0; c < dim; ++c)
-      zc[static_cast<std::size_t>(p) * dim + c] = z[static_cast<std::size_t>(centre[p]) * dim + c];
+    for (int c = 0; c < dim; ++c) zc[static_cast<std::size_t>(p) * d + c] = z[static_cast<std::size_t>(centre[p]) * d + c];
 
+  std::vector<DescriptorCache> cache(static_cast<std::size_t>(m));
   auto descriptor_distance = [&](int v, int p) {
     DescriptorCache& c = cache[static_cast<std::size_t>(v)];
     if (c.patch == p) return c.distance;
     double d2 = 0;
     for (int k = 0; k < dim; ++k) {
-      const double d = z[static_cast<std::size_t>(v) * dim + k] - zc[static_cast<std::size_t>(p) * dim + k];
-      d2 += d * d;
+      const double dk = z[static_cast<std::size_t>(v) * d + k] - zc[static_cast<std::size_t>(p) * d + k];
+      d2 += dk * dk;
     }
     c.patch = p;
     return c.distance = std::sqrt(d2);
   };
-  // (key, geodesic distance, vertex, patch), smallest key first; a vertex's key is node.dist, its
-  // patch node.nearest (-1 until it joins one)
+  // (key, geodesic distance, vertex, patch), smallest key first; a vertex's key is state.dist,
+  // its patch state.nearest (-1 until it joins one)
   using Entry = std::tuple<double, double, int, int>;
   std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> front;
   auto relax = [&](int v, double geodesic, int p) {
-    for (int e = g.start[v]; e < g.start[v + 1]; ++e) {
-      const int u = g.adj[e];
-      SeedNode& nu = node[static_cast<std::size_t>(u)];
-      if (nu.region != s || nu.nearest >= 0) continue;
-      const double gu = geodesic + g.length[e];
+    for (int e = r.start[v]; e < r.start[v + 1]; ++e) {
+      const int u = r.adj[e];
+      SeedNode& nu = state[static_cast<std::size_t>(u)];
+      if (nu.nearest >= 0) continue;
+      const double gu = geodesic + r.cost[e];
       const double du = alpha > 0 ? alpha * descriptor_distance(u, p) : 0.0;
       const double k = std::sqrt(gu * gu + du * du);
       if (k < nu.dist) nu.dist = k, front.emplace(k, gu, u, p);
@@ -88,17 +103,17 @@ void segment_patches(const VertexGraph& g, int s, const std::vector<int>& member
   // fixed first, so no patch is empty, and a vertex only joins from an adjacent member: patches
   // are connected.
   auto grow = [&] {
-    for (int v : members) {
-      node[v].dist = std::numeric_limits<double>::infinity(), node[v].nearest = -1;
+    for (int v = 0; v < m; ++v) {
+      state[v].dist = std::numeric_limits<double>::infinity(), state[v].nearest = -1;
       cache[static_cast<std::size_t>(v)].patch = -1;
     }
-    for (int p = 0; p < n_patches; ++p) node[centre[p]].nearest = p;
+    for (int p = 0; p < n_patches; ++p) state[centre[p]].nearest = p;
     for (int p = 0; p < n_patches; ++p) relax(centre[p], 0.0, p);
     while (!front.empty()) {
       const auto [k, geodesic, v, p] = front.top();
       front.pop();
-      if (node[v].nearest >= 0) continue;
-      node[v].nearest = p;
+      if (state[v].nearest >= 0) continue;
+      state[v].nearest = p;
       relax(v, geodesic, p);
     }
   };
@@ -114,26 +129,27 @@ void segment_patches(const VertexGraph& g, int s, const std::vector<int>& member
     std::fill(centroid.begin(), centroid.end(), Vec3(0, 0, 0));
     std::fill(zc.begin(), zc.end(), 0.0);
     std::vector<int> size(n_patches, 0);
-    for (int v : members) {
-      const int p = node[v].nearest;
-      const double w = g.area[v] > 0 ? g.area[v] : 1e-300;  // zero-area vertices still count
+    for (int v = 0; v < m; ++v) {
+      const int p = state[v].nearest;
+      const double w = area[v] > 0 ? area[v] : 1e-300;  // zero-area vertices still count
       weight[p] += w;
-      centroid[p] += w * g.point[v];
+      centroid[p] += w * point[v];
       ++size[p];
-      for (int c = 0; c < dim; ++c) zc[static_cast<std::size_t>(p) * dim + c] += z[static_cast<std::size_t>(v) * dim + c];
+      for (int c = 0; c < dim; ++c) zc[static_cast<std::size_t>(p) * d + c] += z[static_cast<std::size_t>(v) * d + c];
     }
     for (int p = 0; p < n_patches; ++p) {
       centroid[p] /= weight[p];
-      for (int c = 0; c < dim; ++c) zc[static_cast<std::size_t>(p) * dim + c] /= size[p];
+      for (int c = 0; c < dim; ++c) zc[static_cast<std::size_t>(p) * d + c] /= size[p];
     }
     std::fill(best.begin(), best.end(), std::numeric_limits<double>::infinity());
-    for (int v : members) {
-      const int p = node[v].nearest;
-      const double d = (g.point[v] - centroid[p]).sqrnorm();
-      if (d < best[p]) best[p] = d, centre[p] = v;
+    for (int v = 0; v < m; ++v) {
+      const int p = state[v].nearest;
+      const double dv = (point[v] - centroid[p]).sqrnorm();
+      if (dv < best[p]) best[p] = dv, centre[p] = v;
     }
     grow();
   }
+  for (int l = 0; l < m; ++l) node[members[l]].nearest = state[l].nearest;
 }
 
 }  // namespace
@@ -167,11 +183,10 @@ std::vector<int> grow_patches(const VertexGraph& g, const std::vector<int>& segm
   const double gradient = median_descriptor_gradient(g, z, dim);
   const double alpha = gradient > 0 ? o.descriptor_weight / gradient : 0.0;
   std::vector<SeedNode> node = seed_nodes(segment);
-  std::vector<DescriptorCache> cache(static_cast<std::size_t>(n));
   // segments are independent and each is computed sequentially: the same ids for any thread count
 #pragma omp parallel for schedule(dynamic, 1)
   for (int s = 0; s < n_segments; ++s)
-    segment_patches(g, s, members[s], per_segment[s], z, dim, alpha, o.patch_iterations, node, cache);
+    segment_patches(g, s, members[s], per_segment[s], z, dim, alpha, o.patch_iterations, node);
 
   std::vector<int> patch(n, -1);
   for (int v = 0; v < n; ++v)
