@@ -1,4 +1,4 @@
-# Benchmark programs (each prints its figures; see README "Benchmarks").
+# Benchmark programs (each prints its figures; see docs/benchmarks.md and the README's "Benchmarks").
 add_executable(make_meshes make_meshes.cpp)
 target_link_libraries(make_meshes PRIVATE OpenMeshCore OpenMeshTools)
 add_executable(bench_render bench_render.cpp)
