@@ -2,6 +2,8 @@
 // cue sum, the chain kept aside, weights files, refusals.
 #include "helpers.h"
 
+#include "../libsaliency/src/select.h"
+
 #include <meshsal/describe.h>
 #include <meshsal/error.h>
 #include <meshsal/fusion.h>
@@ -16,6 +18,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 
 using namespace meshsal;
@@ -326,3 +329,32 @@ TEST_CASE("training can hold cues at 0: the others are fitted as without those c
   for (int k = 0; k < 12; ++k) CHECK(held[std::size_t(k)] == Approx(zeroed[std::size_t(k)]).margin(1e-12));
   CHECK_THROWS_AS(train_fusion(X, y, 1.0, {"height"}), OptionError);
 }
+
+TEST_CASE("kth_smallest gives the order statistic of nth_element bit for bit") {
+  std::mt19937_64 rng(18);
+  std::vector<std::vector<double>> cases;
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::vector<double> v(200000);
+  for (double& x : v) x = unit(rng);
+  cases.push_back(v);  // spread over a few binades
+  for (double& x : v) x = 1.0 + 1e-9 * unit(rng);
+  cases.push_back(v);  // one binade, the top 32 bits nearly all equal
+  for (double& x : v) x = std::floor(8 * unit(rng)) * 0.25;
+  cases.push_back(v);  // heavy ties, zeros among them
+  for (double& x : v) x = std::ldexp(unit(rng) - 0.5, static_cast<int>(unit(rng) * 200) - 100);
+  cases.push_back(v);  // both signs, 200 binades
+  cases.push_back(std::vector<double>(1000, 3.5));  // constant: everything stays a candidate
+  cases.push_back({7.0});
+  cases.push_back({2.0, -1.0});
+  cases.push_back({0.0, 5.0, -0.0, 1e-310, std::numeric_limits<double>::infinity(), -2.0});
+  for (const std::vector<double>& c : cases)
+    for (std::size_t k : {std::size_t(0), c.size() / 3, c.size() / 2, c.size() - 1}) {
+      std::vector<double> sorted = c;
+      std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(k), sorted.end());
+      const double want = sorted[k], got = detail::kth_smallest(c, k);
+      INFO(c.size() << " values, k = " << k);
+      CHECK(got == want);  // a zero may come back as either sign, as from nth_element
+      if (want != 0.0) CHECK(std::signbit(got) == std::signbit(want));
+    }
+}
+

@@ -10,6 +10,7 @@
 #include <meshsal/validate.h>
 
 #include "fastmath.h"
+#include "select.h"
 #include "simd.h"
 
 #include <Eigen/Dense>
@@ -192,9 +193,8 @@ ScaleCues scale_cues(const Field& f, const std::vector<int>& patch, int n_patche
   }
   double h = 1.0;
   if (!upper.empty()) {
-    auto mid = upper.begin() + static_cast<std::ptrdiff_t>(upper.size() / 2);
-    std::nth_element(upper.begin(), mid, upper.end());
-    h = *mid > 0 ? *mid : 1.0;
+    const double mid = detail::kth_smallest(upper, upper.size() / 2);
+    h = mid > 0 ? mid : 1.0;
   }
   c.rarity.assign(np, 0.0), c.global.assign(np, 0.0), c.local.assign(np, 0.0);
   // the contrast sums by tiles of kTile × kTile patch pairs, each tile I <= J once (the distances
@@ -474,11 +474,7 @@ RawCues raw_cues(const Mesh& mesh, const FusionOptions& o) {
   for (std::size_t i = 0; i < nv; ++i)
     if (active[i]) sorted.push_back(absH[i]);
   double median = 0;
-  if (!sorted.empty()) {
-    auto mid = sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2);
-    std::nth_element(sorted.begin(), mid, sorted.end());
-    median = *mid;
-  }
+  if (!sorted.empty()) median = detail::kth_smallest(sorted, sorted.size() / 2);
   rc.eps = median > 0 ? 1e-3 * median : 1e-300;
   rc.spread = curvature_spread(absH, area, active);
   return rc;

@@ -8,6 +8,7 @@
 
 #include "fastmath.h"
 #include "simd.h"
+#include "select.h"
 
 #include <algorithm>
 #include <cmath>
@@ -157,8 +158,8 @@ GraphScales graph_scales(const std::vector<double>& z, std::size_t dim, int n, c
   }
   g.max_d = n > 0 ? std::sqrt(*std::max_element(row_max.begin(), row_max.end())) : 0.0;
   g.inv_scale = g.max_d > 0.0 ? 1.0 / g.max_d : 0.0;
-  // The weights' scale: the maximum (paper) or the median over all pairs (exact: nth_element on
-  // every pair's distance, a deterministic value whatever the thread count).
+  // The weights' scale: the maximum (paper) or the median over all pairs (exact: the order
+  // statistic of every pair's distance, a deterministic value whatever the thread count).
   g.weight_d = g.max_d;
   if (o.distance_scale == DistanceScale::Median && n > 1) {
     std::vector<double> all;
@@ -168,9 +169,7 @@ GraphScales graph_scales(const std::vector<double>& z, std::size_t dim, int n, c
       squared_distance_row(g.zt, n, dim, i, i + 1, d2.data());
       all.insert(all.end(), d2.begin(), d2.begin() + (n - i - 1));
     }
-    auto mid = all.begin() + static_cast<std::ptrdiff_t>(all.size() / 2);
-    std::nth_element(all.begin(), mid, all.end());
-    g.weight_d = std::sqrt(*mid);
+    g.weight_d = std::sqrt(detail::kth_smallest(all, all.size() / 2));
     if (!(g.weight_d > 0.0)) g.weight_d = g.max_d;
   }
   const double inv_weight = g.weight_d > 0.0 ? 1.0 / g.weight_d : 0.0;

@@ -1,5 +1,6 @@
 // The patches: SLIC-like clusters of geodesic distance and Zernike descriptor inside each segment.
 #include "segment_graph.h"
+#include "select.h"
 
 #include <meshsal/log.h>
 
@@ -33,9 +34,7 @@ double median_descriptor_gradient(const VertexGraph& g, const std::vector<float>
       gradient.push_back(std::sqrt(d2) / g.length[e]);
     }
   if (gradient.empty()) return 0.0;
-  auto mid = gradient.begin() + static_cast<std::ptrdiff_t>(gradient.size() / 2);
-  std::nth_element(gradient.begin(), mid, gradient.end());
-  return *mid;
+  return kth_smallest(gradient, gradient.size() / 2);
 }
 
 // A vertex's distance to a patch's descriptor, kept while the patch grows into it from several
