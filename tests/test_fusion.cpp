@@ -2,6 +2,7 @@
 // cue sum, the chain kept aside, weights files, refusals.
 #include "helpers.h"
 
+#include "../libsaliency/src/kernels.h"
 #include "../libsaliency/src/select.h"
 
 #include <meshsal/describe.h>
@@ -16,8 +17,12 @@
 
 #include <omp.h>
 
+#include <Eigen/Dense>
+
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <random>
 
@@ -356,5 +361,24 @@ TEST_CASE("kth_smallest gives the order statistic of nth_element bit for bit") {
       CHECK(got == want);  // a zero may come back as either sign, as from nth_element
       if (want != 0.0) CHECK(std::signbit(got) == std::signbit(want));
     }
+}
+
+TEST_CASE("product_abt gives the bits of Eigen's product") {
+  std::mt19937_64 rng(25);
+  std::normal_distribution<double> normal;
+  // (rows of Z, rows taken as A, as B, depth): the fusion's tiles and sampled rows, and odd sizes
+  for (auto [n, m, p, d] : std::vector<std::array<int, 4>>{
+           {3000, 128, 128, 25}, {3000, 56, 128, 25}, {3000, 3000, 64, 25}, {37, 37, 5, 25},
+           {9, 9, 9, 3}, {1, 1, 1, 1}, {20, 13, 7, 40}}) {
+    Eigen::MatrixXd Z(n, d);
+    for (int i = 0; i < n; ++i)
+      for (int k = 0; k < d; ++k) Z(i, k) = normal(rng);
+    const int a0 = (n - m) / 2, b0 = n - p;
+    const Eigen::MatrixXd want = Z.middleRows(a0, m) * Z.middleRows(b0, p).transpose();
+    Eigen::MatrixXd got(m, p);
+    detail::product_abt(Z.data() + a0, n, m, Z.data() + b0, n, p, d, got.data());
+    INFO(m << " x " << p << ", depth " << d);
+    CHECK(std::memcmp(want.data(), got.data(), sizeof(double) * static_cast<std::size_t>(m) * p) == 0);
+  }
 }
 

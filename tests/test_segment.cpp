@@ -1,5 +1,7 @@
 #include "helpers.h"
 
+#include "../libsaliency/src/segment_graph.h"
+
 #include <meshsal/describe.h>
 #include <meshsal/error.h>
 #include <meshsal/geometry.h>
@@ -7,12 +9,15 @@
 #include <meshsal/properties.h>
 #include <meshsal/segment.h>
 
+#include <Eigen/Dense>
+
 #include <algorithm>
 #include <cmath>
 #include <functional>
 #include <limits>
 #include <map>
 #include <queue>
+#include <random>
 #include <set>
 #include <sstream>
 #include <tuple>
@@ -266,6 +271,33 @@ TEST_CASE("the geodesic Voronoi cells are those of farthest-point sampling by it
     CHECK(differ == 0);
     CHECK(got.back() == -1);
     CHECK(*std::max_element(got.begin(), got.end()) == parts - 1);
+  }
+}
+
+TEST_CASE("the discretisation's row argmax of X·R is Eigen's with ties too") {
+  std::mt19937 rng(5);
+  std::normal_distribution<double> normal;
+  std::uniform_int_distribution<int> small(-2, 2);
+  for (auto [n, k] : std::vector<std::pair<int, int>>{{1, 1}, {3, 2}, {7, 3}, {8, 4}, {9, 5}, {17, 6},
+                                                      {40, 13}, {1500, 80}, {1503, 81}}) {
+    for (bool ties : {false, true}) {  // small integers: many rows with equal largest entries
+      Eigen::MatrixXd X(n, k), R(k, k);
+      for (int i = 0; i < n; ++i)
+        for (int j = 0; j < k; ++j) X(i, j) = ties ? small(rng) : normal(rng);
+      for (int i = 0; i < k; ++i)
+        for (int j = 0; j < k; ++j) R(i, j) = ties ? small(rng) : normal(rng);
+      const Eigen::MatrixXd P = X * R;
+      std::vector<int> got(static_cast<std::size_t>(n), -1);
+      detail::product_row_argmax(X.data(), n, k, R.data(), got.data());
+      int differ = 0;
+      for (int i = 0; i < n; ++i) {
+        Eigen::Index want;
+        P.row(i).maxCoeff(&want);
+        differ += got[static_cast<std::size_t>(i)] != static_cast<int>(want);
+      }
+      INFO(n << " x " << k << (ties ? ", small integers" : ""));
+      CHECK(differ == 0);
+    }
   }
 }
 

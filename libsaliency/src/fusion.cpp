@@ -10,6 +10,7 @@
 #include <meshsal/validate.h>
 
 #include "fastmath.h"
+#include "kernels.h"
 #include "select.h"
 #include "simd.h"
 
@@ -23,6 +24,47 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+
+namespace meshsal::detail {
+
+MESHSAL_AVX2_CLONES
+void product_abt(const double* __restrict A, std::ptrdiff_t lda, std::ptrdiff_t m, const double* __restrict B,
+                 std::ptrdiff_t ldb, std::ptrdiff_t p, std::ptrdiff_t d, double* __restrict C) {
+  constexpr std::ptrdiff_t kRows = 8;
+  auto one = [&](std::ptrdiff_t j, std::ptrdiff_t r) {  // an entry on its own, in the same order
+    double sum = 0;
+    for (std::ptrdiff_t k = 0; k < d; ++k) sum += A[j + k * lda] * B[r + k * ldb];
+    C[j + r * m] = sum;
+  };
+  std::ptrdiff_t r = 0;
+  for (; r + 4 <= p; r += 4) {
+    std::ptrdiff_t j = 0;
+    for (; j + kRows <= m; j += kRows) {
+      double c0[kRows] = {}, c1[kRows] = {}, c2[kRows] = {}, c3[kRows] = {};
+      for (std::ptrdiff_t k = 0; k < d; ++k) {
+        const double* a = A + j + k * lda;
+        const double* b = B + r + k * ldb;
+        const double b0 = b[0], b1 = b[1], b2 = b[2], b3 = b[3];
+        for (std::ptrdiff_t i = 0; i < kRows; ++i) {
+          c0[i] += a[i] * b0;
+          c1[i] += a[i] * b1;
+          c2[i] += a[i] * b2;
+          c3[i] += a[i] * b3;
+        }
+      }
+      for (std::ptrdiff_t i = 0; i < kRows; ++i) {
+        C[j + i + r * m] = c0[i], C[j + i + (r + 1) * m] = c1[i];
+        C[j + i + (r + 2) * m] = c2[i], C[j + i + (r + 3) * m] = c3[i];
+      }
+    }
+    for (; j < m; ++j)
+      for (std::ptrdiff_t c = r; c < r + 4; ++c) one(j, c);
+  }
+  for (; r < p; ++r)
+    for (std::ptrdiff_t j = 0; j < m; ++j) one(j, r);
+}
+
+}  // namespace meshsal::detail
 
 namespace meshsal {
 
@@ -158,7 +200,8 @@ ScaleCues scale_cues(const Field& f, const std::vector<int>& patch, int n_patche
   constexpr std::ptrdiff_t kBlock = 64;
   // column r of `out` (n × rows.size()): the squared distances of patch rows[r] to every patch
   auto block_d2 = [&](const Eigen::MatrixXd& rows_z, const std::ptrdiff_t* rows, Eigen::MatrixXd& out) {
-    out.noalias() = Z * rows_z.transpose();
+    out.resize(Z.rows(), rows_z.rows());  // Z · rows_zᵀ
+    detail::product_abt(Z.data(), Z.rows(), Z.rows(), rows_z.data(), rows_z.rows(), rows_z.rows(), Z.cols(), out.data());
     for (Eigen::Index r = 0; r < out.cols(); ++r) {
       const double si = sq[rows[r]];
       double* col = out.col(r).data();
@@ -219,7 +262,8 @@ ScaleCues scale_cues(const Field& f, const std::vector<int>& patch, int n_patche
     for (std::ptrdiff_t t = 0; t < n_tiles; ++t) {
       const std::ptrdiff_t I = tiles[static_cast<std::size_t>(t)].first, J = tiles[static_cast<std::size_t>(t)].second;
       const std::ptrdiff_t i0 = I * kTile, ni = std::min(kTile, n - i0), j0 = J * kTile, nj = std::min(kTile, n - j0);
-      d2.noalias() = Z.middleRows(j0, nj) * Z.middleRows(i0, ni).transpose();  // nj × ni: column r is patch i0 + r
+      d2.resize(nj, ni);  // Z.middleRows(j0, nj) · Z.middleRows(i0, ni)ᵀ: column r is patch i0 + r
+      detail::product_abt(Z.data() + j0, Z.rows(), nj, Z.data() + i0, Z.rows(), ni, Z.cols(), d2.data());
       for (std::ptrdiff_t r = 0; r < ni; ++r) {
         double* col = d2.col(r).data();
         const double si = sq[i0 + r];

@@ -7,6 +7,7 @@
 
 #include "cholmod_messages.h"
 #include "segment_graph.h"
+#include "simd.h"
 
 #include <meshsal/error.h>
 #include <meshsal/log.h>
@@ -25,6 +26,53 @@
 
 namespace meshsal {
 namespace detail {
+
+// Rows by blocks of 8 and columns by 4, so that the sums stay in registers (vectorised by the AVX2
+// clone); each sum from 0 over j = 0, 1, … in turn, a product then a sum.
+MESHSAL_AVX2_CLONES
+void product_row_argmax(const double* __restrict X, int n, int k, const double* __restrict R,
+                        int* __restrict label) {
+  constexpr int kRows = 8;
+  std::vector<double> block(static_cast<std::size_t>(kRows) * static_cast<std::size_t>(k));  // row-major
+  const std::size_t ns = static_cast<std::size_t>(n), ks = static_cast<std::size_t>(k);
+  for (int i0 = 0; i0 < n; i0 += kRows) {
+    const int rows = std::min(kRows, n - i0);
+    int c = 0;
+    if (rows == kRows)
+      for (; c + 4 <= k; c += 4) {
+        double a0[kRows] = {}, a1[kRows] = {}, a2[kRows] = {}, a3[kRows] = {};
+        for (int j = 0; j < k; ++j) {
+          const double* x = X + static_cast<std::size_t>(j) * ns + static_cast<std::size_t>(i0);
+          const double* r = R + static_cast<std::size_t>(j);
+          const double r0 = r[c * ks], r1 = r[(c + 1) * ks], r2 = r[(c + 2) * ks], r3 = r[(c + 3) * ks];
+          for (int i = 0; i < kRows; ++i) {
+            a0[i] += x[i] * r0;
+            a1[i] += x[i] * r1;
+            a2[i] += x[i] * r2;
+            a3[i] += x[i] * r3;
+          }
+        }
+        for (int i = 0; i < kRows; ++i) {
+          double* row = &block[static_cast<std::size_t>(i) * ks];
+          row[c] = a0[i], row[c + 1] = a1[i], row[c + 2] = a2[i], row[c + 3] = a3[i];
+        }
+      }
+    for (; c < k; ++c)  // the last columns, and every column of a last partial block of rows
+      for (int i = 0; i < rows; ++i) {
+        double sum = 0;
+        for (int j = 0; j < k; ++j) sum += X[static_cast<std::size_t>(j) * ns + static_cast<std::size_t>(i0 + i)] * R[static_cast<std::size_t>(j) + static_cast<std::size_t>(c) * ks];
+        block[static_cast<std::size_t>(i) * ks + static_cast<std::size_t>(c)] = sum;
+      }
+    for (int i = 0; i < rows; ++i) {
+      const double* row = &block[static_cast<std::size_t>(i) * ks];
+      int best = 0;
+      for (int cc = 1; cc < k; ++cc)
+        if (row[cc] > row[best]) best = cc;
+      label[i0 + i] = best;
+    }
+  }
+}
+
 namespace {
 
 using SparseMatrix = Eigen::SparseMatrix<double>;
@@ -113,14 +161,9 @@ std::vector<int> discretise(Eigen::MatrixXd X) {
   std::vector<int> label(n, 0);
   double last = -1;
   for (int iteration = 0; iteration < 100; ++iteration) {
-    const Eigen::MatrixXd P = X * R;
+    product_row_argmax(X.data(), static_cast<int>(n), static_cast<int>(k), R.data(), label.data());
     Eigen::MatrixXd B = Eigen::MatrixXd::Zero(k, k);  // indicatorᵀ · X
-    for (Eigen::Index i = 0; i < n; ++i) {
-      Eigen::Index l;
-      P.row(i).maxCoeff(&l);
-      label[i] = static_cast<int>(l);
-      B.row(l) += X.row(i);
-    }
+    for (Eigen::Index i = 0; i < n; ++i) B.row(label[i]) += X.row(i);
     Eigen::BDCSVD<Eigen::MatrixXd> svd(B, Eigen::ComputeFullU | Eigen::ComputeFullV);
     const double objective = svd.singularValues().sum();
     if (std::abs(objective - last) < 1e-9 * static_cast<double>(n)) break;

@@ -1,0 +1,16 @@
+// kernels.h (internal): small dense kernels of the fusion, declared here for the tests.
+#pragma once
+
+#include <cstddef>
+
+namespace meshsal::detail {
+
+/// C = A · Bᵀ, m × p and column-major (leading dimension m), for A(j, k) = A[j + k·lda] and
+/// B(r, k) = B[r + k·ldb], k < d. Each entry is summed from 0 over k = 0, 1, … in turn, a product
+/// then a sum, without a fused multiply-add: the bits of Eigen's (A * B.transpose()) in this build
+/// (its product kernel sums so at these sizes), 8 × 4 entries at a time in registers, vectorised
+/// by the AVX2 clone: about twice Eigen's speed without AVX2 (the fusion's 3 000² patch distances).
+void product_abt(const double* A, std::ptrdiff_t lda, std::ptrdiff_t m, const double* B, std::ptrdiff_t ldb,
+                 std::ptrdiff_t p, std::ptrdiff_t d, double* C);
+
+}  // namespace meshsal::detail
