@@ -18,6 +18,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <cstdio>
 #include <fstream>
 #include <limits>
@@ -30,32 +31,27 @@ namespace meshsal::detail {
 MESHSAL_AVX2_CLONES
 void product_abt(const double* __restrict A, std::ptrdiff_t lda, std::ptrdiff_t m, const double* __restrict B,
                  std::ptrdiff_t ldb, std::ptrdiff_t p, std::ptrdiff_t d, double* __restrict C) {
-  constexpr std::ptrdiff_t kRows = 8;
   auto one = [&](std::ptrdiff_t j, std::ptrdiff_t r) {  // an entry on its own, in the same order
     double sum = 0;
     for (std::ptrdiff_t k = 0; k < d; ++k) sum += A[j + k * lda] * B[r + k * ldb];
     C[j + r * m] = sum;
   };
   std::ptrdiff_t r = 0;
-  for (; r + 4 <= p; r += 4) {
+  for (; r + 4 <= p; r += 4) {  // 8 rows × 4 columns, the 32 sums in registers
     std::ptrdiff_t j = 0;
-    for (; j + kRows <= m; j += kRows) {
-      double c0[kRows] = {}, c1[kRows] = {}, c2[kRows] = {}, c3[kRows] = {};
+    for (; j + 8 <= m; j += 8) {
+      Double4 s[4][2] = {};
       for (std::ptrdiff_t k = 0; k < d; ++k) {
         const double* a = A + j + k * lda;
         const double* b = B + r + k * ldb;
-        const double b0 = b[0], b1 = b[1], b2 = b[2], b3 = b[3];
-        for (std::ptrdiff_t i = 0; i < kRows; ++i) {
-          c0[i] += a[i] * b0;
-          c1[i] += a[i] * b1;
-          c2[i] += a[i] * b2;
-          c3[i] += a[i] * b3;
+        Double4 lo, hi;
+        std::memcpy(&lo, a, sizeof lo), std::memcpy(&hi, a + 4, sizeof hi);
+        for (int q = 0; q < 4; ++q) {
+          const Double4 bq = {b[q], b[q], b[q], b[q]};
+          s[q][0] += lo * bq, s[q][1] += hi * bq;
         }
       }
-      for (std::ptrdiff_t i = 0; i < kRows; ++i) {
-        C[j + i + r * m] = c0[i], C[j + i + (r + 1) * m] = c1[i];
-        C[j + i + (r + 2) * m] = c2[i], C[j + i + (r + 3) * m] = c3[i];
-      }
+      for (int q = 0; q < 4; ++q) std::memcpy(C + j + (r + q) * m, s[q], sizeof s[q]);
     }
     for (; j < m; ++j)
       for (std::ptrdiff_t c = r; c < r + 4; ++c) one(j, c);

@@ -19,6 +19,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <map>
 #include <numeric>
 #include <sstream>
@@ -27,47 +28,44 @@
 namespace meshsal {
 namespace detail {
 
-// Rows by blocks of 8 and columns by 4, so that the sums stay in registers (vectorised by the AVX2
-// clone); each sum from 0 over j = 0, 1, … in turn, a product then a sum.
+// Rows by blocks of 8 and columns by 4, the 32 sums in registers; each sum from 0 over j = 0, 1, …
+// in turn, a product then a sum.
 MESHSAL_AVX2_CLONES
 void product_row_argmax(const double* __restrict X, int n, int k, const double* __restrict R,
                         int* __restrict label) {
   constexpr int kRows = 8;
-  std::vector<double> block(static_cast<std::size_t>(kRows) * static_cast<std::size_t>(k));  // row-major
+  std::vector<double> block(static_cast<std::size_t>(kRows) * static_cast<std::size_t>(k));  // column-major
   const std::size_t ns = static_cast<std::size_t>(n), ks = static_cast<std::size_t>(k);
   for (int i0 = 0; i0 < n; i0 += kRows) {
     const int rows = std::min(kRows, n - i0);
     int c = 0;
     if (rows == kRows)
       for (; c + 4 <= k; c += 4) {
-        double a0[kRows] = {}, a1[kRows] = {}, a2[kRows] = {}, a3[kRows] = {};
-        for (int j = 0; j < k; ++j) {
-          const double* x = X + static_cast<std::size_t>(j) * ns + static_cast<std::size_t>(i0);
-          const double* r = R + static_cast<std::size_t>(j);
-          const double r0 = r[c * ks], r1 = r[(c + 1) * ks], r2 = r[(c + 2) * ks], r3 = r[(c + 3) * ks];
-          for (int i = 0; i < kRows; ++i) {
-            a0[i] += x[i] * r0;
-            a1[i] += x[i] * r1;
-            a2[i] += x[i] * r2;
-            a3[i] += x[i] * r3;
+        Double4 s[4][2] = {};
+        const double* x = X + static_cast<std::size_t>(i0);
+        const double* r = R + static_cast<std::size_t>(c) * ks;
+        for (std::size_t j = 0; j < ks; ++j, x += ns, ++r) {
+          Double4 lo, hi;
+          std::memcpy(&lo, x, sizeof lo), std::memcpy(&hi, x + 4, sizeof hi);
+          for (int q = 0; q < 4; ++q) {
+            const double rq = r[static_cast<std::size_t>(q) * ks];
+            const Double4 b = {rq, rq, rq, rq};
+            s[q][0] += lo * b, s[q][1] += hi * b;
           }
         }
-        for (int i = 0; i < kRows; ++i) {
-          double* row = &block[static_cast<std::size_t>(i) * ks];
-          row[c] = a0[i], row[c + 1] = a1[i], row[c + 2] = a2[i], row[c + 3] = a3[i];
-        }
+        for (int q = 0; q < 4; ++q)
+          std::memcpy(&block[static_cast<std::size_t>(c + q) * kRows], s[q], sizeof s[q]);
       }
     for (; c < k; ++c)  // the last columns, and every column of a last partial block of rows
       for (int i = 0; i < rows; ++i) {
         double sum = 0;
-        for (int j = 0; j < k; ++j) sum += X[static_cast<std::size_t>(j) * ns + static_cast<std::size_t>(i0 + i)] * R[static_cast<std::size_t>(j) + static_cast<std::size_t>(c) * ks];
-        block[static_cast<std::size_t>(i) * ks + static_cast<std::size_t>(c)] = sum;
+        for (std::size_t j = 0; j < ks; ++j) sum += X[j * ns + static_cast<std::size_t>(i0 + i)] * R[j + static_cast<std::size_t>(c) * ks];
+        block[static_cast<std::size_t>(c) * kRows + static_cast<std::size_t>(i)] = sum;
       }
     for (int i = 0; i < rows; ++i) {
-      const double* row = &block[static_cast<std::size_t>(i) * ks];
       int best = 0;
       for (int cc = 1; cc < k; ++cc)
-        if (row[cc] > row[best]) best = cc;
+        if (block[static_cast<std::size_t>(cc) * kRows + i] > block[static_cast<std::size_t>(best) * kRows + i]) best = cc;
       label[i0 + i] = best;
     }
   }

@@ -20,3 +20,12 @@
 #else
 #define MESHSAL_WIDE_CLONES
 #endif
+
+namespace meshsal::detail {
+/// Four doubles as one value (GCC vector extension): elementwise + and * are the IEEE operations
+/// of each lane, AVX registers in an AVX2 clone and two SSE2 registers in the baseline, so both
+/// round the same (no fused multiply-add in either target). Loaded with std::memcpy; never passed
+/// or returned by value (that would change the calling convention between the clones).
+typedef double Double4 __attribute__((vector_size(32)));
+}  // namespace meshsal::detail
+
