@@ -9,7 +9,8 @@ namespace meshsal::detail {
 /// B(r, k) = B[r + k·ldb], k < d. Each entry is summed from 0 over k = 0, 1, … in turn, a product
 /// then a sum, without a fused multiply-add: the bits of Eigen's (A * B.transpose()) in this build
 /// (its product kernel sums so at these sizes), 8 × 4 entries at a time in registers, vectorised
-/// by the AVX2 clone: about twice Eigen's speed without AVX2 (the fusion's 3 000² patch distances).
+/// by the AVX2 clone: the fusion's 3 000² patch distances in ~19 ms of CPU a scale against ~30 ms
+/// with Eigen's product (which this portable build compiles without AVX).
 void product_abt(const double* A, std::ptrdiff_t lda, std::ptrdiff_t m, const double* B, std::ptrdiff_t ldb,
                  std::ptrdiff_t p, std::ptrdiff_t d, double* C);
 
