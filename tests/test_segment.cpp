@@ -101,26 +101,34 @@ double test_ncut(const Mesh& mesh, const std::vector<int>& label, double eta = 0
   return sum;
 }
 
-// The baseline: geodesic Voronoi cells of `parts` farthest-point seeds (edge-length Dijkstra).
+// Edge-path distances from vertex s (edge-length Dijkstra); infinite where s does not reach.
+std::vector<double> edge_distances(const Mesh& mesh, int s) {
+  std::vector<double> d(mesh.n_vertices(), std::numeric_limits<double>::infinity());
+  using E = std::pair<double, int>;
+  std::priority_queue<E, std::vector<E>, std::greater<E>> q;
+  d[static_cast<std::size_t>(s)] = 0, q.emplace(0.0, s);
+  while (!q.empty()) {
+    auto [dv, v] = q.top();
+    q.pop();
+    if (dv > d[static_cast<std::size_t>(v)]) continue;
+    for (auto u : mesh.vv_range(Mesh::VertexHandle(v))) {
+      const double du = dv + (mesh.point(u) - mesh.point(Mesh::VertexHandle(v))).norm();
+      if (du < d[static_cast<std::size_t>(u.idx())]) d[static_cast<std::size_t>(u.idx())] = du, q.emplace(du, u.idx());
+    }
+  }
+  return d;
+}
+
+// The baseline: geodesic Voronoi cells of `parts` farthest-point seeds, the first at vertex 0.
 std::vector<int> voronoi_baseline(const Mesh& mesh, int parts) {
-  const int n = static_cast<int>(mesh.n_vertices());
+  const std::size_t n = mesh.n_vertices();
   std::vector<double> dist(n, std::numeric_limits<double>::infinity());
   std::vector<int> label(n, 0);
-  using E = std::pair<double, int>;
   int seed = 0;
   for (int i = 0; i < parts; ++i) {
-    std::priority_queue<E, std::vector<E>, std::greater<E>> q;
-    dist[seed] = 0, label[seed] = i;
-    q.emplace(0.0, seed);
-    while (!q.empty()) {
-      auto [d, v] = q.top();
-      q.pop();
-      if (d > dist[v]) continue;
-      for (auto u : mesh.vv_range(Mesh::VertexHandle(v))) {
-        const double du = d + (mesh.point(u) - mesh.point(Mesh::VertexHandle(v))).norm();
-        if (du < dist[u.idx()]) dist[u.idx()] = du, label[u.idx()] = i, q.emplace(du, u.idx());
-      }
-    }
+    const std::vector<double> d = edge_distances(mesh, seed);
+    for (std::size_t v = 0; v < n; ++v)
+      if (d[v] < dist[v]) dist[v] = d[v], label[v] = i;
     seed = static_cast<int>(std::max_element(dist.begin(), dist.end()) - dist.begin());
   }
   return label;
@@ -204,33 +212,17 @@ TEST_CASE("segments and patches nest, are connected and near the requested count
 std::vector<int> voronoi_by_definition(const Mesh& mesh, int parts) {
   const int n = static_cast<int>(mesh.n_vertices());
   constexpr double inf = std::numeric_limits<double>::infinity();
-  auto dijkstra = [&](int s) {
-    std::vector<double> d(n, inf);
-    using E = std::pair<double, int>;
-    std::priority_queue<E, std::vector<E>, std::greater<E>> q;
-    d[s] = 0, q.emplace(0.0, s);
-    while (!q.empty()) {
-      auto [dv, v] = q.top();
-      q.pop();
-      if (dv > d[v]) continue;
-      for (auto u : mesh.vv_range(Mesh::VertexHandle(v))) {
-        const double du = dv + (mesh.point(u) - mesh.point(Mesh::VertexHandle(v))).norm();
-        if (du < d[u.idx()]) d[u.idx()] = du, q.emplace(du, u.idx());
-      }
-    }
-    return d;
-  };
   std::vector<int> on_face;
   for (auto v : mesh.vertices())
     if (!mesh.is_isolated(v)) on_face.push_back(v.idx());
-  const std::vector<double> from_first = dijkstra(on_face[0]);
+  const std::vector<double> from_first = edge_distances(mesh, on_face[0]);
   int seed = on_face[0];
   for (int v : on_face)
     if (from_first[v] > from_first[seed] && from_first[v] < inf) seed = v;
   std::vector<double> dist(n, inf);
   std::vector<int> label(n, -1);
   for (int i = 0; i < parts; ++i) {
-    const std::vector<double> d = dijkstra(seed);
+    const std::vector<double> d = edge_distances(mesh, seed);
     for (int v : on_face)
       if (d[v] < dist[v]) dist[v] = d[v], label[v] = i;
     int next = -1;
