@@ -28,7 +28,7 @@ meshsal_add_module(core SOURCES src/io.cpp src/read_obj.cpp src/read_off.cpp src
                                 src/read_stl.cpp
                                 src/log.cpp src/properties.cpp src/validate.cpp
                                 src/geometry.cpp
-                                src/spatial.cpp)
+                                src/spatial.cpp src/kernels.cpp)
 meshsal_add_module(export SOURCES src/colormap.cpp src/export.cpp DEPENDS core)
 meshsal_add_module(describe SOURCES src/describe.cpp DEPENDS core)
 # The descriptor's hot loops are written to vectorise: -O3 lets GCC do it, and without

@@ -376,7 +376,7 @@ TEST_CASE("product_abt gives the bits of Eigen's product") {
     const int a0 = (n - m) / 2, b0 = n - p;
     const Eigen::MatrixXd want = Z.middleRows(a0, m) * Z.middleRows(b0, p).transpose();
     Eigen::MatrixXd got(m, p);
-    detail::product_abt(Z.data() + a0, n, m, Z.data() + b0, n, p, d, got.data());
+    detail::product_abt(Z.data() + a0, n, m, Z.data() + b0, 1, n, p, d, got.data());
     INFO(m << " x " << p << ", depth " << d);
     CHECK(std::memcmp(want.data(), got.data(), sizeof(double) * static_cast<std::size_t>(m) * p) == 0);
   }

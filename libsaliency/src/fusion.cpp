@@ -19,48 +19,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <fstream>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
 #include <string>
-
-namespace meshsal::detail {
-
-MESHSAL_AVX2_CLONES
-void product_abt(const double* __restrict A, std::ptrdiff_t lda, std::ptrdiff_t m, const double* __restrict B,
-                 std::ptrdiff_t ldb, std::ptrdiff_t p, std::ptrdiff_t d, double* __restrict C) {
-  auto one = [&](std::ptrdiff_t j, std::ptrdiff_t r) {  // an entry on its own, in the same order
-    double sum = 0;
-    for (std::ptrdiff_t k = 0; k < d; ++k) sum += A[j + k * lda] * B[r + k * ldb];
-    C[j + r * m] = sum;
-  };
-  std::ptrdiff_t r = 0;
-  for (; r + 4 <= p; r += 4) {  // 8 rows × 4 columns, the 32 sums in registers
-    std::ptrdiff_t j = 0;
-    for (; j + 8 <= m; j += 8) {
-      Double4 s[4][2] = {};
-      for (std::ptrdiff_t k = 0; k < d; ++k) {
-        const double* a = A + j + k * lda;
-        const double* b = B + r + k * ldb;
-        Double4 lo, hi;
-        std::memcpy(&lo, a, sizeof lo), std::memcpy(&hi, a + 4, sizeof hi);
-        for (int q = 0; q < 4; ++q) {
-          const Double4 bq = {b[q], b[q], b[q], b[q]};
-          s[q][0] += lo * bq, s[q][1] += hi * bq;
-        }
-      }
-      for (int q = 0; q < 4; ++q) std::memcpy(C + j + (r + q) * m, s[q], sizeof s[q]);
-    }
-    for (; j < m; ++j)
-      for (std::ptrdiff_t c = r; c < r + 4; ++c) one(j, c);
-  }
-  for (; r < p; ++r)
-    for (std::ptrdiff_t j = 0; j < m; ++j) one(j, r);
-}
-
-}  // namespace meshsal::detail
 
 namespace meshsal {
 
@@ -194,19 +157,17 @@ ScaleCues scale_cues(const Field& f, const std::vector<int>& patch, int n_patche
   const Eigen::VectorXd sq = Z.rowwise().squaredNorm();
   const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(np);
   constexpr std::ptrdiff_t kBlock = 64;
-  // column r of `out` (n × rows.size()): the squared distances of patch rows[r] to every patch
-  auto block_d2 = [&](const Eigen::MatrixXd& rows_z, const std::ptrdiff_t* rows, Eigen::MatrixXd& out) {
-    out.resize(Z.rows(), rows_z.rows());  // Z · rows_zᵀ
-    detail::product_abt(Z.data(), Z.rows(), Z.rows(), rows_z.data(), rows_z.rows(), rows_z.rows(), Z.cols(), out.data());
-    for (Eigen::Index r = 0; r < out.cols(); ++r) {
-      const double si = sq[rows[r]];
+  // out (nj × ni, column-major): the squared distances of patches j0 .. j0 + nj − 1 (rows) to
+  // patches i0, i0 + step, … (ni columns), from the products of Z's rows
+  auto squared_distances = [&](std::ptrdiff_t j0, std::ptrdiff_t nj, std::ptrdiff_t i0, std::ptrdiff_t step,
+                               std::ptrdiff_t ni, Eigen::MatrixXd& out) {
+    out.resize(nj, ni);
+    detail::product_abt(Z.data() + j0, n, nj, Z.data() + i0, step, n, ni, Z.cols(), out.data());
+    for (std::ptrdiff_t r = 0; r < ni; ++r) {
+      const double si = sq[i0 + r * step];
       double* col = out.col(r).data();
-      for (std::ptrdiff_t j = 0; j < n; ++j) col[j] = std::max(0.0, si + sq[j] - 2.0 * col[j]);
+      for (std::ptrdiff_t k = 0; k < nj; ++k) col[k] = std::max(0.0, si + sq[j0 + k] - 2.0 * col[k]);
     }
-  };
-  auto gather = [&](const std::ptrdiff_t* rows, std::ptrdiff_t n_take, Eigen::MatrixXd& rows_z) {
-    rows_z.resize(n_take, Z.cols());
-    for (std::ptrdiff_t r = 0; r < n_take; ++r) rows_z.row(r) = Z.row(rows[r]);
   };
   const std::ptrdiff_t stride = std::max<std::ptrdiff_t>(1, (n + 999) / 1000);
   std::vector<std::ptrdiff_t> rows;
@@ -217,12 +178,11 @@ ScaleCues scale_cues(const Field& f, const std::vector<int>& patch, int n_patche
   std::vector<double> upper(first.back());
 #pragma omp parallel
   {
-    Eigen::MatrixXd rows_z, d2;
+    Eigen::MatrixXd d2;
 #pragma omp for schedule(static)
     for (std::ptrdiff_t b = 0; b < (n_rows + kBlock - 1) / kBlock; ++b) {
       const std::ptrdiff_t r0 = b * kBlock, nb_rows = std::min(kBlock, n_rows - r0);
-      gather(rows.data() + r0, nb_rows, rows_z);
-      block_d2(rows_z, rows.data() + r0, d2);
+      squared_distances(0, n, rows[static_cast<std::size_t>(r0)], stride, nb_rows, d2);  // rows[r] = r · stride
       for (std::ptrdiff_t r = 0; r < nb_rows; ++r) {
         const std::ptrdiff_t i = rows[static_cast<std::size_t>(r0 + r)];
         std::copy(d2.col(r).data() + i + 1, d2.col(r).data() + n,
@@ -258,13 +218,7 @@ ScaleCues scale_cues(const Field& f, const std::vector<int>& patch, int n_patche
     for (std::ptrdiff_t t = 0; t < n_tiles; ++t) {
       const std::ptrdiff_t I = tiles[static_cast<std::size_t>(t)].first, J = tiles[static_cast<std::size_t>(t)].second;
       const std::ptrdiff_t i0 = I * kTile, ni = std::min(kTile, n - i0), j0 = J * kTile, nj = std::min(kTile, n - j0);
-      d2.resize(nj, ni);  // Z.middleRows(j0, nj) · Z.middleRows(i0, ni)ᵀ: column r is patch i0 + r
-      detail::product_abt(Z.data() + j0, Z.rows(), nj, Z.data() + i0, Z.rows(), ni, Z.cols(), d2.data());
-      for (std::ptrdiff_t r = 0; r < ni; ++r) {
-        double* col = d2.col(r).data();
-        const double si = sq[i0 + r];
-        for (std::ptrdiff_t k = 0; k < nj; ++k) col[k] = std::max(0.0, si + sq[j0 + k] - 2.0 * col[k]);
-      }
+      squared_distances(j0, nj, i0, 1, ni, d2);  // column r: patch i0 + r
       const auto at = [&](std::ptrdiff_t a, std::ptrdiff_t b) { return static_cast<std::size_t>((a * nb + b) * kTile); };
       contrast_tile(ni, nj, d2.data(), pa.data() + i0, pa.data() + j0, inv_h, &part_d[at(I, J)], &part_c[at(I, J)],
                     I != J ? &part_d[at(J, I)] : nullptr, I != J ? &part_c[at(J, I)] : nullptr, e.data(), q.data());

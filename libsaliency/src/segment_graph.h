@@ -85,9 +85,8 @@ std::vector<int> farthest_point_seeds(const VertexGraph& g, const std::vector<do
 
 /// label[i] = the column of the largest entry of row i of X·R (the first of equal ones), for X
 /// n × k and R k × k, both column-major, without storing X·R (the Yu–Shi discretisation's step).
-/// Each entry is summed over j = 0, 1, … in turn, a product then a sum, without a fused
-/// multiply-add, as Eigen's product does in this build (its kernel at these sizes, its
-/// coefficient-wise product below them): the same labels as (X * R).row(i).maxCoeff(&l).
+/// The products by product_abt (kernels.h), which sums as Eigen's product does in this build:
+/// the same labels as (X * R).row(i).maxCoeff(&l).
 void product_row_argmax(const double* X, int n, int k, const double* R, int* label);
 
 /// Ncut of a partition (labels ≥ 0 on every non-isolated vertex) on g's weights.

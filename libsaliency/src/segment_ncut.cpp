@@ -7,7 +7,7 @@
 
 #include "cholmod_messages.h"
 #include "segment_graph.h"
-#include "simd.h"
+#include "kernels.h"
 
 #include <meshsal/error.h>
 #include <meshsal/log.h>
@@ -19,7 +19,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <map>
 #include <numeric>
 #include <sstream>
@@ -28,44 +27,17 @@
 namespace meshsal {
 namespace detail {
 
-// Rows by blocks of 8 and columns by 4, the 32 sums in registers; each sum from 0 over j = 0, 1, …
-// in turn, a product then a sum.
-MESHSAL_AVX2_CLONES
-void product_row_argmax(const double* __restrict X, int n, int k, const double* __restrict R,
-                        int* __restrict label) {
-  constexpr int kRows = 8;
+void product_row_argmax(const double* X, int n, int k, const double* R, int* label) {
+  // by blocks of 64 rows: X's rows times R = (Rᵀ)ᵀ, R's column c being Bᵀ's row c
+  constexpr int kRows = 64;
   std::vector<double> block(static_cast<std::size_t>(kRows) * static_cast<std::size_t>(k));  // column-major
-  const std::size_t ns = static_cast<std::size_t>(n), ks = static_cast<std::size_t>(k);
   for (int i0 = 0; i0 < n; i0 += kRows) {
     const int rows = std::min(kRows, n - i0);
-    int c = 0;
-    if (rows == kRows)
-      for (; c + 4 <= k; c += 4) {
-        Double4 s[4][2] = {};
-        const double* x = X + static_cast<std::size_t>(i0);
-        const double* r = R + static_cast<std::size_t>(c) * ks;
-        for (std::size_t j = 0; j < ks; ++j, x += ns, ++r) {
-          Double4 lo, hi;
-          std::memcpy(&lo, x, sizeof lo), std::memcpy(&hi, x + 4, sizeof hi);
-          for (int q = 0; q < 4; ++q) {
-            const double rq = r[static_cast<std::size_t>(q) * ks];
-            const Double4 b = {rq, rq, rq, rq};
-            s[q][0] += lo * b, s[q][1] += hi * b;
-          }
-        }
-        for (int q = 0; q < 4; ++q)
-          std::memcpy(&block[static_cast<std::size_t>(c + q) * kRows], s[q], sizeof s[q]);
-      }
-    for (; c < k; ++c)  // the last columns, and every column of a last partial block of rows
-      for (int i = 0; i < rows; ++i) {
-        double sum = 0;
-        for (std::size_t j = 0; j < ks; ++j) sum += X[j * ns + static_cast<std::size_t>(i0 + i)] * R[j + static_cast<std::size_t>(c) * ks];
-        block[static_cast<std::size_t>(c) * kRows + static_cast<std::size_t>(i)] = sum;
-      }
+    product_abt(X + i0, n, rows, R, k, 1, k, k, block.data());
     for (int i = 0; i < rows; ++i) {
       int best = 0;
-      for (int cc = 1; cc < k; ++cc)
-        if (block[static_cast<std::size_t>(cc) * kRows + i] > block[static_cast<std::size_t>(best) * kRows + i]) best = cc;
+      for (int c = 1; c < k; ++c)
+        if (block[static_cast<std::size_t>(c) * rows + i] > block[static_cast<std::size_t>(best) * rows + i]) best = c;
       label[i0 + i] = best;
     }
   }
