@@ -152,6 +152,42 @@ TEST_CASE("smooth names the stage to run first and refuses bad options") {
   CHECK_THROWS_AS(smooth(g, bad), OptionError);
 }
 
+namespace {
+
+// The explicit rule written plainly, from OpenMesh's one-rings: own value, then the neighbours by
+// increasing index, each step from the last.
+std::vector<double> plain_steps(const Mesh& m, std::vector<double> s, int steps) {
+  const std::size_t nv = m.n_vertices();
+  std::vector<std::vector<int>> ring(nv);
+  for (auto v : m.vertices()) {
+    auto& r = ring[static_cast<std::size_t>(v.idx())];
+    for (auto u : m.vv_range(v)) r.push_back(u.idx());
+    std::sort(r.begin(), r.end());
+  }
+  std::vector<double> next(nv);
+  for (int it = 0; it < steps; ++it) {
+    for (std::size_t i = 0; i < nv; ++i) {
+      double sum = s[i];
+      for (int j : ring[i]) sum += s[static_cast<std::size_t>(j)];
+      next[i] = sum / static_cast<double>(1 + ring[i].size());
+    }
+    s.swap(next);
+  }
+  return s;
+}
+
+std::vector<double> random_values(std::size_t n) {
+  std::vector<double> s(n);
+  std::uint32_t state = 12345u;
+  for (double& x : s) {
+    state = state * 1664525u + 1013904223u;
+    x = static_cast<double>(state >> 8) / 16777216.0;
+  }
+  return s;
+}
+
+}  // namespace
+
 TEST_CASE("the explicit steps give the bits of the plain rule, on a large mesh renumbered for speed") {
   // explicit_smoothing renumbers meshes of 65536 vertices or more (and 8 steps or more) breadth
   // first; the sums must stay those of the rule in the mesh's own order, bit for bit. An
@@ -159,38 +195,31 @@ TEST_CASE("the explicit steps give the bits of the plain rule, on a large mesh r
   const Mesh m = test::icosphere(7);  // 163 842 vertices
   const int nv = static_cast<int>(m.n_vertices());
   REQUIRE(nv >= 65536);
-  std::vector<double> s0(static_cast<std::size_t>(nv));
-  std::uint32_t state = 12345u;
-  for (double& x : s0) {
-    state = state * 1664525u + 1013904223u;
-    x = static_cast<double>(state >> 8) / 16777216.0;
-  }
-  // the rule, written plainly: own value, then the neighbours by increasing index
-  std::vector<std::vector<int>> ring(static_cast<std::size_t>(nv));
-  for (auto v : m.vertices()) {
-    for (auto u : m.vv_range(v)) ring[static_cast<std::size_t>(v.idx())].push_back(u.idx());
-    std::sort(ring[static_cast<std::size_t>(v.idx())].begin(), ring[static_cast<std::size_t>(v.idx())].end());
-  }
-  auto reference = [&](std::vector<double> s, int steps) {
-    std::vector<double> next(s.size());
-    for (int it = 0; it < steps; ++it) {
-      for (int i = 0; i < nv; ++i) {
-        double sum = s[static_cast<std::size_t>(i)];
-        for (int j : ring[static_cast<std::size_t>(i)]) sum += s[static_cast<std::size_t>(j)];
-        next[static_cast<std::size_t>(i)] = sum / static_cast<double>(1 + ring[static_cast<std::size_t>(i)].size());
-      }
-      s.swap(next);
-    }
-    return s;
-  };
+  const std::vector<double> s0 = random_values(m.n_vertices());
   for (int steps : {3, 12}) {  // below and above the renumbering's step threshold
     CAPTURE(steps);
     std::vector<double> s = s0;
     explicit_smoothing(m, s, steps);
-    const std::vector<double> want = reference(s0, steps);
-    int differ = 0;
-    for (int i = 0; i < nv; ++i) differ += s[static_cast<std::size_t>(i)] != want[static_cast<std::size_t>(i)];
-    CHECK(differ == 0);
+    CHECK(s == plain_steps(m, s0, steps));
     CHECK(s != s0);
   }
+}
+
+TEST_CASE("the explicit steps read the one-rings of a mesh with boundaries, components and isolated vertices") {
+  // explicit_smoothing builds its rows from the halfedge array (not by circulating), unless the
+  // mesh has status flags (deleted elements may be in the arrays): both must give the one-rings.
+  Mesh m = test::plane_grid(12);  // a boundary all round
+  const auto base = static_cast<int>(m.n_vertices());
+  const auto a = m.add_vertex(Vec3(3, 0, 0)), b = m.add_vertex(Vec3(4, 0, 0)), c = m.add_vertex(Vec3(3, 1, 0));
+  m.add_face(a, b, c);                   // a second component
+  m.add_vertex(Vec3(9, 9, 9));           // an isolated vertex
+  REQUIRE(m.n_vertices() == static_cast<std::size_t>(base) + 4);
+  const std::vector<double> s0 = random_values(m.n_vertices());
+  std::vector<double> s = s0;
+  explicit_smoothing(m, s, 5);
+  CHECK(s == plain_steps(m, s0, 5));
+  m.request_face_status();  // the circulating path
+  std::vector<double> t = s0;
+  explicit_smoothing(m, t, 5);
+  CHECK(t == s);
 }

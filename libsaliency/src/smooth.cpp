@@ -29,7 +29,37 @@ struct Neighbours {
   std::vector<double> weight;
 };
 
+// The explicit rule's CSR (no values) from the halfedge array: halfedge h goes from
+// to_vertex(opposite(h)) to to_vertex(h), so counting then scattering by source gives each
+// vertex its outgoing halfedges' targets, which the per-row sort orders by index: the rows of
+// neighbours(mesh, nullptr), without circulating around every vertex. Not for a mesh with deleted
+// elements (their halfedges are still in the array).
+Neighbours unweighted_neighbours(const Mesh& mesh) {
+  Neighbours nb;
+  const int nv = static_cast<int>(mesh.n_vertices());
+  const int ne = static_cast<int>(mesh.n_edges());
+  nb.start.assign(static_cast<std::size_t>(nv) + 1, 0);
+  std::vector<int> to(2 * static_cast<std::size_t>(ne));
+#pragma omp parallel for schedule(static, 4096)
+  for (int e = 0; e < ne; ++e) {
+    const Mesh::HalfedgeHandle h0(2 * e), h1(2 * e + 1);  // OpenMesh: edge e's halfedges 2e, 2e + 1
+    to[2 * static_cast<std::size_t>(e)] = mesh.to_vertex_handle(h0).idx();
+    to[2 * static_cast<std::size_t>(e) + 1] = mesh.to_vertex_handle(h1).idx();
+  }
+  for (std::size_t h = 0; h < to.size(); ++h) ++nb.start[static_cast<std::size_t>(to[h ^ 1]) + 1];
+  for (int i = 0; i < nv; ++i) nb.start[i + 1] += nb.start[i];
+  nb.vertex.resize(to.size());
+  std::vector<int> fill(nb.start.begin(), nb.start.end() - 1);
+  for (std::size_t h = 0; h < to.size(); ++h) nb.vertex[static_cast<std::size_t>(fill[static_cast<std::size_t>(to[h ^ 1])]++)] = to[h];
+#pragma omp parallel for schedule(static, 4096)
+  for (int i = 0; i < nv; ++i) std::sort(nb.vertex.begin() + nb.start[i], nb.vertex.begin() + nb.start[i + 1]);
+  return nb;
+}
+
 Neighbours neighbours(const Mesh& mesh, const std::vector<double>* halfedge_weight) {
+  if (!halfedge_weight && !mesh.has_vertex_status() && !mesh.has_edge_status() && !mesh.has_face_status() &&
+      !mesh.has_halfedge_status())
+    return unweighted_neighbours(mesh);
   Neighbours nb;
   const int nv = static_cast<int>(mesh.n_vertices());
   nb.start.assign(static_cast<std::size_t>(nv) + 1, 0);
