@@ -300,7 +300,9 @@ Field coarse_descriptors(const Mesh& mesh, const FusionOptions& o, std::size_t* 
   // the one-rings in circulation order (vv_range's), each vertex's own rows filled in parallel
   const int n = static_cast<int>(nv);
   std::vector<int> start(nv + 1, 0);
-  for (int i = 0; i < n; ++i) start[i + 1] = start[i] + static_cast<int>(mesh.valence(Mesh::VertexHandle(i)));
+#pragma omp parallel for schedule(static, 4096)
+  for (int i = 0; i < n; ++i) start[i + 1] = static_cast<int>(mesh.valence(Mesh::VertexHandle(i)));
+  for (int i = 0; i < n; ++i) start[i + 1] += start[i];
   std::vector<int> ring(static_cast<std::size_t>(start[nv]));
 #pragma omp parallel for schedule(static, 4096)
   for (int i = 0; i < n; ++i) {
