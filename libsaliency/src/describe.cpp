@@ -492,9 +492,18 @@ void Workspace::gather(std::ptrdiff_t cell_id, int begin, int end, const unsigne
   // far enough for every wanted member: R beyond the farthest one from the centre (plus 1e-6 R, so
   // that float rounding in the members' own "within R" tests cannot reach past the gathering)
   double farthest = 0;
+  int n_wanted = 0, only_one = begin;
   for (int k = begin; k < end; ++k)
-    if (!wanted || wanted[sh_.grid.order()[k]]) farthest = std::max(farthest, (g.pts[k] - centre_).norm());
-  const double reach = sh_.r * (1 + 1e-6) + farthest;
+    if (!wanted || wanted[sh_.grid.order()[k]])
+      farthest = std::max(farthest, (g.pts[k] - centre_).norm()), ++n_wanted, only_one = k;
+  Vec3 around = centre_;
+  double reach = sh_.r * (1 + 1e-6) + farthest;
+  // One wanted member (sparse samples: the fusion's coarse scale on a big mesh, sharing) with a
+  // normal: the ball around it, which holds every vertex and face that member can use, in the same
+  // relative order (the grid walk's, and the BVH's); the heights do not depend on the order of the
+  // faces. A member without a normal keeps the cell's ball: its nearby normal sums over them.
+  if (n_wanted == 1 && sh_.normals[sh_.grid.order()[only_one]].sqrnorm() > 0)
+    around = g.pts[only_one], reach = sh_.r * (1 + 1e-6);
   local_vertices_.clear();
   local_faces_.clear();
   large_local_.clear();
@@ -506,7 +515,7 @@ void Workspace::gather(std::ptrdiff_t cell_id, int begin, int end, const unsigne
     }
     return local_[u];
   };
-  sh_.grid.for_each_within(centre_, reach, [&](int u) { local_of(g.rank[u]); });
+  sh_.grid.for_each_within(around, reach, [&](int u) { local_of(g.rank[u]); });
   const std::size_t n_near = local_vertices_.size();
   {  // their faces (in raw arrays sized for the most there can be: this loop is hot)
     const int* vf_start = g.vf_start.data();
@@ -542,7 +551,7 @@ void Workspace::gather(std::ptrdiff_t cell_id, int begin, int end, const unsigne
     local_faces_.resize(n_lf);
   }
   if (!sh_.bvh.empty())
-    sh_.bvh.for_each_within(centre_, reach, [&](int f) {
+    sh_.bvh.for_each_within(around, reach, [&](int f) {
       const int gf = g.face_rank[f];
       if (fstamp_[gf] == stamp) return;
       fstamp_[gf] = stamp;
