@@ -429,13 +429,15 @@ class Workspace {
 
   // Grid cell cell_id's members are GridMesh vertices begin..end-1, of which those `wanted` (by
   // mesh vertex; null: all) get a descriptor. Gathers the vertices within R + (the farthest wanted
-  // member's distance) of the centre of the members' bounding box (the first n_near local
-  // vertices: only these can be within R of a wanted member) and their small faces, as 3 local
-  // vertex ids each, in the order of the vertices' face lists; then, with include_large_faces,
-  // the large faces within that reach (local faces first_large.. , their corners appended to the
-  // local vertices); and the local vertices' positions relative to the centre in units of R
-  // (float). Sizes the per-member scratch. A smaller reach drops only what no wanted member can
-  // use and keeps the order of the rest, so the descriptors are the same bits.
+  // member's distance) of the centre of the members' bounding box, or within R of the only wanted
+  // member when it has a normal (the first n_near local vertices: only these can be within R of a
+  // wanted member) and their small faces, as 3 local vertex ids each, in the order of the
+  // vertices' face lists; then, with include_large_faces, the large faces within that reach
+  // (local faces first_large.. , their corners appended to the local vertices); and the local
+  // vertices' positions relative to the centre in units of R (float). Sizes the per-member
+  // scratch. A smaller reach drops only what no wanted member can use and keeps the order of the
+  // rest (the heights do not depend on the order of the faces either), so the descriptors are the
+  // same bits.
   void gather(std::ptrdiff_t cell_id, int begin, int end, const unsigned char* wanted);
 
   // Member m's frame (projection onto the grid in cell units, heights in units of R, see Frame):
