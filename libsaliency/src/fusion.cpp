@@ -297,18 +297,9 @@ Field coarse_descriptors(const Mesh& mesh, const FusionOptions& o, std::size_t* 
   std::vector<unsigned char> only(nv, 0);
   for (std::size_t i = 0; i < nv; i += stride) only[i] = 1;
   std::vector<float> z = zernike_descriptors_of(mesh, d, only);
-  // the one-rings in circulation order (vv_range's), each vertex's own rows filled in parallel
-  const int n = static_cast<int>(nv);
-  std::vector<int> start(nv + 1, 0);
-#pragma omp parallel for schedule(static, 4096)
-  for (int i = 0; i < n; ++i) start[i + 1] = static_cast<int>(mesh.valence(Mesh::VertexHandle(i)));
-  for (int i = 0; i < n; ++i) start[i + 1] += start[i];
-  std::vector<int> ring(static_cast<std::size_t>(start[nv]));
-#pragma omp parallel for schedule(static, 4096)
-  for (int i = 0; i < n; ++i) {
-    int k = start[i];
-    for (auto u : mesh.vv_range(Mesh::VertexHandle(i))) ring[static_cast<std::size_t>(k++)] = u.idx();
-  }
+  // the one-rings in circulation order (vv_range's)
+  std::vector<int> start, ring;
+  vertex_rings(mesh, start, ring);
   std::vector<int> from(nv, -1), queue;  // first in, first out: queue[head..]
   queue.reserve(nv);
   for (std::size_t i = 0; i < nv; ++i)

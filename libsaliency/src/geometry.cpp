@@ -133,4 +133,18 @@ std::vector<int> triangle_indices(const Mesh& mesh) {
   return t;
 }
 
+void vertex_rings(const Mesh& mesh, std::vector<int>& start, std::vector<int>& ring) {
+  const int n = static_cast<int>(mesh.n_vertices());
+  start.assign(static_cast<std::size_t>(n) + 1, 0);
+#pragma omp parallel for schedule(static, 4096)
+  for (int i = 0; i < n; ++i) start[static_cast<std::size_t>(i) + 1] = static_cast<int>(mesh.valence(Mesh::VertexHandle(i)));
+  for (int i = 0; i < n; ++i) start[static_cast<std::size_t>(i) + 1] += start[static_cast<std::size_t>(i)];
+  ring.resize(static_cast<std::size_t>(start.back()));
+#pragma omp parallel for schedule(static, 4096)
+  for (int i = 0; i < n; ++i) {
+    int k = start[static_cast<std::size_t>(i)];
+    for (auto u : mesh.vv_range(Mesh::VertexHandle(i))) ring[static_cast<std::size_t>(k++)] = u.idx();
+  }
+}
+
 }  // namespace meshsal

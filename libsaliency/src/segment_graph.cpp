@@ -19,18 +19,7 @@ VertexGraph build_vertex_graph(const Mesh& mesh, const SegmentOptions& o) {
   const int n = static_cast<int>(mesh.n_vertices());
   g.point.resize(n);
   for (auto v : mesh.vertices()) g.point[v.idx()] = mesh.point(v);
-  g.start.assign(n + 1, 0);
-  // each vertex fills its own entries (its ring in circulation order): the same arrays for any
-  // thread count
-#pragma omp parallel for schedule(static, 4096)
-  for (int i = 0; i < n; ++i) g.start[i + 1] = static_cast<int>(mesh.valence(Mesh::VertexHandle(i)));
-  std::partial_sum(g.start.begin(), g.start.end(), g.start.begin());
-  g.adj.resize(g.start[n]);
-#pragma omp parallel for schedule(static, 4096)
-  for (int i = 0; i < n; ++i) {
-    int k = g.start[i];
-    for (auto u : mesh.vv_range(Mesh::VertexHandle(i))) g.adj[k++] = u.idx();
-  }
+  vertex_rings(mesh, g.start, g.adj);
 
   const std::vector<Vec3> normal = vertex_normals(mesh);
   double sum = 0;

@@ -29,59 +29,53 @@ struct Neighbours {
   std::vector<double> weight;
 };
 
-// The explicit rule's CSR (no values) from the halfedge array: halfedge h goes from
-// to_vertex(opposite(h)) to to_vertex(h), so counting then scattering by source gives each
-// vertex its outgoing halfedges' targets, which the per-row sort orders by index: the rows of
-// neighbours(mesh, nullptr), without circulating around every vertex. Not for a mesh with deleted
-// elements (their halfedges are still in the array).
-Neighbours unweighted_neighbours(const Mesh& mesh) {
-  Neighbours nb;
-  const int nv = static_cast<int>(mesh.n_vertices());
-  const int ne = static_cast<int>(mesh.n_edges());
-  nb.start.assign(static_cast<std::size_t>(nv) + 1, 0);
-  std::vector<int> to(2 * static_cast<std::size_t>(ne));
-#pragma omp parallel for schedule(static, 4096)
-  for (int e = 0; e < ne; ++e) {
-    const Mesh::HalfedgeHandle h0(2 * e), h1(2 * e + 1);  // OpenMesh: edge e's halfedges 2e, 2e + 1
-    to[2 * static_cast<std::size_t>(e)] = mesh.to_vertex_handle(h0).idx();
-    to[2 * static_cast<std::size_t>(e) + 1] = mesh.to_vertex_handle(h1).idx();
-  }
-  for (std::size_t h = 0; h < to.size(); ++h) ++nb.start[static_cast<std::size_t>(to[h ^ 1]) + 1];
-  for (int i = 0; i < nv; ++i) nb.start[i + 1] += nb.start[i];
-  nb.vertex.resize(to.size());
-  std::vector<int> fill(nb.start.begin(), nb.start.end() - 1);
-  for (std::size_t h = 0; h < to.size(); ++h) nb.vertex[static_cast<std::size_t>(fill[static_cast<std::size_t>(to[h ^ 1])]++)] = to[h];
-#pragma omp parallel for schedule(static, 4096)
-  for (int i = 0; i < nv; ++i) std::sort(nb.vertex.begin() + nb.start[i], nb.vertex.begin() + nb.start[i + 1]);
-  return nb;
-}
-
+// Each vertex's outgoing halfedges as (target, weight) sorted, from the halfedge array: halfedge
+// h goes from to_vertex(h ^ 1) (its opposite) to to_vertex(h), so counting then scattering the
+// halfedges by source gives every vertex its own, without circulating around each vertex. A mesh
+// with status flags may hold deleted elements in its arrays: it circulates instead, over the
+// same halfedges of the vertices that are left.
 Neighbours neighbours(const Mesh& mesh, const std::vector<double>* halfedge_weight) {
-  if (!halfedge_weight && !mesh.has_vertex_status() && !mesh.has_edge_status() && !mesh.has_face_status() &&
-      !mesh.has_halfedge_status())
-    return unweighted_neighbours(mesh);
   Neighbours nb;
   const int nv = static_cast<int>(mesh.n_vertices());
   nb.start.assign(static_cast<std::size_t>(nv) + 1, 0);
-  for (auto v : mesh.vertices()) nb.start[v.idx() + 1] = nb.start[v.idx()] + static_cast<int>(mesh.valence(v));
+  const bool circulate =
+      mesh.has_vertex_status() || mesh.has_edge_status() || mesh.has_face_status() || mesh.has_halfedge_status();
+  std::vector<int> to, outgoing;  // without circulating: to_vertex of each halfedge; the rows' halfedges
+  if (circulate) {
+    for (auto v : mesh.vertices()) nb.start[v.idx() + 1] = static_cast<int>(mesh.valence(v));
+  } else {
+    const int nh = static_cast<int>(mesh.n_halfedges());
+    to.resize(static_cast<std::size_t>(nh));
+#pragma omp parallel for schedule(static, 4096)
+    for (int h = 0; h < nh; ++h) to[static_cast<std::size_t>(h)] = mesh.to_vertex_handle(Mesh::HalfedgeHandle(h)).idx();
+    for (int h = 0; h < nh; ++h) ++nb.start[static_cast<std::size_t>(to[static_cast<std::size_t>(h ^ 1)]) + 1];
+  }
+  for (int i = 0; i < nv; ++i) nb.start[i + 1] += nb.start[i];
+  if (!circulate) {
+    outgoing.resize(to.size());
+    std::vector<int> fill(nb.start.begin(), nb.start.end() - 1);
+    for (std::size_t h = 0; h < to.size(); ++h) outgoing[static_cast<std::size_t>(fill[static_cast<std::size_t>(to[h ^ 1])]++)] = static_cast<int>(h);
+  }
   nb.vertex.resize(static_cast<std::size_t>(nb.start[nv]));
   if (halfedge_weight) nb.weight.resize(nb.vertex.size());  // the explicit rule needs none
   // each vertex fills its own rows: the same CSR for any thread count
 #pragma omp parallel
   {
     std::vector<std::pair<int, double>> ring;
+    auto add = [&](int h) {
+      // the edge's weight: both halfedges' contributions (a sum of two is order independent)
+      const double w = halfedge_weight ? (*halfedge_weight)[static_cast<std::size_t>(h)] +
+                                             (*halfedge_weight)[static_cast<std::size_t>(h ^ 1)]
+                                       : 1.0;
+      ring.emplace_back(circulate ? mesh.to_vertex_handle(Mesh::HalfedgeHandle(h)).idx() : to[static_cast<std::size_t>(h)], w);
+    };
 #pragma omp for schedule(static, 4096)
     for (int i = 0; i < nv; ++i) {
-      const Mesh::VertexHandle v(i);
       ring.clear();
-      for (auto h : mesh.voh_range(v)) {
-        double w = 1.0;
-        if (halfedge_weight) {
-          // the edge's weight: both halfedges' contributions (a sum of two is order independent)
-          w = (*halfedge_weight)[h.idx()] + (*halfedge_weight)[h.opp().idx()];
-        }
-        ring.emplace_back(h.to().idx(), w);
-      }
+      if (circulate)
+        for (auto h : mesh.voh_range(Mesh::VertexHandle(i))) add(h.idx());
+      else
+        for (int k = nb.start[i]; k < nb.start[i + 1]; ++k) add(outgoing[static_cast<std::size_t>(k)]);
       std::sort(ring.begin(), ring.end());
       for (std::size_t k = 0; k < ring.size(); ++k) {
         nb.vertex[nb.start[i] + k] = ring[k].first;

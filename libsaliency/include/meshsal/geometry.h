@@ -52,4 +52,9 @@ double surface_area(const Mesh& mesh);
 /// Flat (n_faces x 3) vertex indices of the triangles.
 std::vector<int> triangle_indices(const Mesh& mesh);
 
+/// Each vertex's one-ring in circulation order (`vv_range`'s), as compressed rows: vertex v's
+/// neighbours are ring[start[v] .. start[v + 1]). Filled in parallel, each vertex its own rows, so
+/// the same arrays for any thread count.
+void vertex_rings(const Mesh& mesh, std::vector<int>& start, std::vector<int>& ring);
+
 }  // namespace meshsal
