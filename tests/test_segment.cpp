@@ -548,3 +548,33 @@ TEST_CASE("meshsal-segment writes the properties and a coloured PLY") {
   f.read(&header[0], 200);
   CHECK(header.find("property uchar red") != std::string::npos);
 }
+
+TEST_CASE("vertex_rings are the one-rings in circulation order, for any thread count") {
+  Mesh m = test::icosphere(5);  // 10 242 vertices: several of the parallel loop's chunks
+  const auto a = m.add_vertex(Vec3(3, 0, 0)), b = m.add_vertex(Vec3(4, 0, 0)), c = m.add_vertex(Vec3(3, 1, 0));
+  m.add_face(a, b, c);          // a second component
+  m.add_vertex(Vec3(9, 9, 9));  // an isolated vertex
+  std::vector<int> start, ring;
+  vertex_rings(m, start, ring);
+  REQUIRE(start.size() == m.n_vertices() + 1);
+  for (auto v : m.vertices()) {
+    std::vector<int> want;
+    for (auto u : m.vv_range(v)) want.push_back(u.idx());
+    const std::vector<int> got(ring.begin() + start[static_cast<std::size_t>(v.idx())],
+                               ring.begin() + start[static_cast<std::size_t>(v.idx()) + 1]);
+    CHECK(got == want);
+  }
+  CHECK(start.back() == static_cast<int>(ring.size()));
+  CHECK(start[m.n_vertices()] - start[m.n_vertices() - 1] == 0);  // the isolated vertex
+  std::vector<int> start1, ring1;
+#ifdef _OPENMP
+  const int threads = omp_get_max_threads();
+  omp_set_num_threads(1);
+#endif
+  vertex_rings(m, start1, ring1);
+#ifdef _OPENMP
+  omp_set_num_threads(threads);
+#endif
+  CHECK(start1 == start);
+  CHECK(ring1 == ring);
+}
