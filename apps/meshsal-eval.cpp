@@ -639,7 +639,7 @@ void run_cv(const CvInput& in, const CrossValidationOptions& co, const std::stri
 /// --train-fusion: weights on every mesh (written to `out`), and with `folds` their CV.
 void run_train_fusion(const std::vector<GazeItem>& gaze, const MethodSettings& ms, const EvaluationOptions& eo,
                       std::size_t folds, double ridge, const std::vector<std::string>& without,
-                      const std::string& out) {
+                      const std::vector<std::pair<std::string, double>>& cue_ridge, const std::string& out) {
   if (ms.method != SaliencyMethod::Meshsal) throw OptionError("--train-fusion fits the meshsal method's fusion");
   if (folds == 1 || folds > gaze.size())
     throw OptionError("--folds " + std::to_string(folds) + ": must be between 2 and the " +
@@ -652,7 +652,7 @@ void run_train_fusion(const std::vector<GazeItem>& gaze, const MethodSettings& m
   auto fit = [&](const std::vector<std::size_t>& idx) {
     std::vector<std::vector<double>> X, y;
     for (std::size_t i : idx) X.push_back(samples[i].cues), y.push_back(samples[i].ground_truth);
-    return train_fusion(X, y, ridge, without);
+    return train_fusion(X, y, ridge, without, cue_ridge);
   };
   std::vector<std::size_t> all(samples.size());
   for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
@@ -726,7 +726,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> only;
   std::size_t folds = 0;
   std::string train;
-  std::vector<std::string> train_without;
+  std::vector<std::string> train_without, cue_ridge_flags;
   double ridge = 1.0;
   cli::CommonOptions common;
   Settings s;
@@ -779,6 +779,10 @@ int main(int argc, char** argv) {
                  "--train-fusion: leave these cues out of the fit (weight 0), e.g. spread_curvature "
                  "for the built-in weights (fusion.h)")
       ->delimiter(',');
+  app.add_option("--cue-ridge", cue_ridge_flags,
+                 "--train-fusion: NAME=VALUE, a further ridge on that cue's weight only (the built-in "
+                 "weights: protrusion=70 and coarse_protrusion=70, fusion.h)")
+      ->delimiter(',');
   add_stage_options(app, s);
   cli::add_common_options(app, common);
   return cli::run(app, argc, argv, [&] {
@@ -788,6 +792,25 @@ int main(int argc, char** argv) {
     const bool cv = (folds > 0 && train.empty()) || !candidates.empty();
     if (!featurepoints.empty() != !meshes_dir.empty()) throw OptionError("--featurepoints and --meshes go together");
     if (!train_without.empty() && train.empty()) throw OptionError("--train-without goes with --train-fusion");
+    if (!cue_ridge_flags.empty() && train.empty()) throw OptionError("--cue-ridge goes with --train-fusion");
+    std::vector<std::pair<std::string, double>> cue_ridge;
+    for (const std::string& f : cue_ridge_flags) {
+      const auto eq = f.find('=');
+      double value = 0;
+      std::size_t used = 0;
+      try {
+        if (eq != std::string::npos) value = std::stod(f.substr(eq + 1), &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (eq == std::string::npos || eq == 0 || used == 0 || used != f.size() - eq - 1)
+        throw OptionError("--cue-ridge " + f + ": expected NAME=VALUE");
+      const auto& names = fusion_cue_names();
+      if (std::find_if(names.begin(), names.end(), [&](const char* c) { return f.substr(0, eq) == c; }) == names.end())
+        throw OptionError("--cue-ridge " + f + ": no cue '" + f.substr(0, eq) + "'");
+      if (!(value >= 0) || !std::isfinite(value)) throw OptionError("--cue-ridge " + f + ": the ridge must be >= 0");
+      cue_ridge.emplace_back(f.substr(0, eq), value);
+    }
     if (!dataset.empty() || !featurepoints.empty() || cv || !train.empty()) {
       if (!map_path.empty() || !gt_path.empty()) throw OptionError("--dataset and --featurepoints take no MAP or GT");
       // Dataset mode shows its per-mesh progress unless --quiet.
@@ -795,7 +818,7 @@ int main(int argc, char** argv) {
       if (!train.empty()) {
         if (dataset.empty() || !candidates.empty() || !featurepoints.empty() || eo.diagnose)
           throw OptionError("--train-fusion takes --dataset (and --folds for its cross-validation), nothing else");
-        run_train_fusion(gaze_dataset(dataset, only), ms, eo, folds, ridge, train_without, train);
+        run_train_fusion(gaze_dataset(dataset, only), ms, eo, folds, ridge, train_without, cue_ridge, train);
         return;
       }
       if (cv) {

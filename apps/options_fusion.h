@@ -14,36 +14,47 @@
 
 namespace meshsal::cli {
 
-enum class Preset { Default, Paper };
+enum class Preset { Default, Gaze, Paper };
 
 struct FusionFlags {
   Preset preset = Preset::Default;
   std::string weights_file;  ///< "" = the library's trained weights
   FusionOptions options;
-  bool enabled() const { return preset == Preset::Default; }
+  bool enabled() const { return preset != Preset::Paper; }
   /// The options with the weights file read (IOError / InputError for a bad file).
   FusionOptions resolved() const {
     FusionOptions o = options;
+    if (preset == Preset::Gaze) o.weights = gaze_fusion_weights();
     if (!weights_file.empty()) o.weights = read_fusion_weights(weights_file);
     return o;
   }
 };
 
-inline const char* preset_name(Preset p) { return p == Preset::Paper ? "paper" : "default"; }
+inline const char* preset_name(Preset p) {
+  return p == Preset::Paper ? "paper" : p == Preset::Gaze ? "gaze" : "default";
+}
 
 inline void add_fusion_options(CLI::App& app, FusionFlags& f) {
   auto* g = app.add_option_group("fusion", "The default map: the chain fused with other cues (fusion.h)");
-  std::map<std::string, Preset> presets{{"default", Preset::Default}, {"paper", Preset::Paper}};
+  std::map<std::string, Preset> presets{
+      {"default", Preset::Default}, {"gaze", Preset::Gaze}, {"paper", Preset::Paper}};
   g->add_option("--preset", f.preset,
-                "default: the chain's map fused with curvature and descriptor contrasts at two "
-                "scales (weights trained on the dev gaze set, docs/evaluation.md); paper: the "
-                "chain's smoothed map alone, as the paper has it")
+                "default: the chain's map fused with curvature, protrusion and descriptor contrasts "
+                "at two scales (weights trained on the dev gaze set, the protrusion's held back so "
+                "that the feature points keep their score, docs/evaluation.md); gaze: the same "
+                "cues with the weights that agree best with gaze (lower on the feature points); "
+                "paper: the chain's smoothed map alone, as the paper has it")
       ->transform(CLI::CheckedTransformer(presets, CLI::ignore_case).description(""))
       ->type_name("NAME")
       ->default_str(preset_name(f.preset));
   g->add_option("--fusion-weights", f.weights_file,
                 "Fusion weights file ('cue weight' lines, as meshsal-eval --train-fusion writes); "
-                "default: the trained weights built in");
+                "default: the trained weights built in (of --preset default or gaze)");
+  g->add_option("--protrusion-radius", f.options.protrusion_radius,
+                "Radius of the fine protrusion cue of the fusion, fraction of the mesh scale (the "
+                "coarse one uses --coarse-radius)")
+      ->capture_default_str()
+      ->check(positive());
   g->add_option("--coarse-radius", f.options.coarse_radius,
                 "Radius of the coarse-scale descriptors of the fusion, fraction of the mesh scale")
       ->capture_default_str()

@@ -39,7 +39,7 @@ meshsal_add_test(baselines baselines eval)
 meshsal_add_test(prior prior baselines smooth eval)
 meshsal_add_test(evaluation evaluation baselines export)   # runs meshsal-eval too when built
 meshsal_add_test(pipeline describe segment saliency smooth fusion)   # runs the built executables too
-meshsal_add_test(cli core export)   # runs the built executables
+meshsal_add_test(cli core export fusion)   # runs the built executables
 if(MESHSAL_BUILD_APPS)
   add_dependencies(test_cli ${MESHSAL_APP_TARGETS})
 endif()

@@ -2,6 +2,7 @@
 #include "helpers.h"
 
 #include <meshsal/export.h>
+#include <meshsal/fusion.h>
 #include <meshsal/io.h>
 #include <meshsal/properties.h>
 
@@ -334,4 +335,20 @@ TEST_CASE("render: --range fixes the colour range, the old --range-min/--range-m
   CHECK_THAT(err, Catch::Contains("colour range [0.2, 0.8] (fixed"));
   CHECK(run_command(r + d + "x.png --range 0 1 --range-mode full" + common + " 2>&1", &err) == 64);
   CHECK(run_command(r + d + "x.png --range-mode fixed" + common + " 2>&1", &err) == 64);
+}
+
+TEST_CASE("--preset gaze is the fusion with the gaze weights, another map than the default") {
+  const std::string dir = temp_dir(), gaze = dir + "/cli_gaze.txt", def = dir + "/cli_default.txt",
+                    file = dir + "/cli_gaze_file.txt", w = dir + "/cli_gaze_weights.txt";
+  meshsal::write_fusion_weights(meshsal::gaze_fusion_weights(), w);
+  REQUIRE(run_command(app("meshsal") + " " + bundled_mesh() + " " + gaze + " --preset gaze" + kQuiet) == 0);
+  REQUIRE(run_command(app("meshsal") + " " + bundled_mesh() + " " + def + kQuiet) == 0);
+  REQUIRE(run_command(app("meshsal") + " " + bundled_mesh() + " " + file + " --fusion-weights " + w + kQuiet) == 0);
+  std::ifstream g(gaze), d(def), f(file);
+  double a, b, c;
+  std::size_t n = 0, differ = 0, same_as_file = 0;
+  while (g >> a && d >> b && f >> c) ++n, differ += std::abs(a - b) > 1e-6, same_as_file += std::abs(a - c) <= 1e-9;
+  CHECK(n > 1000);
+  CHECK(same_as_file == n);
+  CHECK(differ > n / 2);
 }

@@ -221,13 +221,15 @@ TEST_CASE("weights files: a round trip, and one-line refusals") {
   CHECK(read_fusion_weights(path) != default_fusion_weights());
   write_text(path, "curvature 1\n");
   CHECK_THROWS_WITH(read_fusion_weights(path), Catch::Contains("no weight for cue 'log_curvature'"));
-  {  // a file from before spread_curvature (the last cue) names the other twelve: it gets 0
+  {  // a file from before spread_curvature and the protrusions (the last three cues) names the
+     // first twelve: those three get 0
     std::string old;
-    for (int k = 0; k + 1 < kFusionCues; ++k) old += std::string(fusion_cue_names()[std::size_t(k)]) + " 0.5\n";
+    for (int k = 0; k < 12; ++k) old += std::string(fusion_cue_names()[std::size_t(k)]) + " 0.5\n";
     write_text(path, old);
     const auto r = read_fusion_weights(path);
     CHECK(r[0] == 0.5);
-    CHECK(r[kFusionCues - 1] == 0.0);
+    CHECK(r[11] == 0.5);
+    for (int k = 12; k < kFusionCues; ++k) CHECK(r[std::size_t(k)] == 0.0);
   }
   write_text(path, "curvature 1\ncurvature 2\n");
   CHECK_THROWS_WITH(read_fusion_weights(path), Catch::Contains("given twice"));
@@ -382,3 +384,131 @@ TEST_CASE("product_abt gives the bits of Eigen's product") {
   }
 }
 
+
+namespace {
+
+Mesh with_flipped_faces(const Mesh& m) {
+  Mesh out;
+  for (auto v : m.vertices()) out.add_vertex(m.point(v));
+  for (auto f : m.faces()) {
+    std::vector<Mesh::VertexHandle> fv;
+    for (auto v : m.fv_range(f)) fv.push_back(Mesh::VertexHandle(v.idx()));
+    std::reverse(fv.begin(), fv.end());
+    out.add_face(fv);
+  }
+  return out;
+}
+
+double max_abs_difference(const std::vector<double>& a, const std::vector<double>& b) {
+  REQUIRE(a.size() == b.size());
+  double d = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) d = std::max(d, std::abs(a[i] - b[i]));
+  return d;
+}
+
+}  // namespace
+
+TEST_CASE("protrusion: r / 4ρ on a sphere, whichever way its faces are wound, and 0 on a plane") {
+  const double rho = 2.0, r = 0.6;  // r ≤ ρ√2: the whole cap faces the same way
+  const Mesh sphere = icosphere(5, rho);  // 10 242 vertices
+  const std::vector<double> p = protrusion(sphere, r);
+  for (double x : p) CHECK(x == Approx(r / (4 * rho)).epsilon(0.03));
+  CHECK(orientation_sign(sphere) == 1.0);
+  // faces wound inwards: the normals point in, and the sign turns them out again
+  const Mesh inward = with_flipped_faces(sphere);
+  CHECK(orientation_sign(inward) == -1.0);
+  CHECK(max_abs_difference(protrusion(inward, r), p) < 1e-12);
+  // a plane: every centroid lies in it
+  const Mesh plane = plane_grid(30);
+  CHECK(orientation_sign(plane) == 1.0);
+  for (double x : protrusion(plane, 0.1)) CHECK(std::abs(x) < 1e-12);
+  CHECK_THROWS_AS(protrusion(plane, 0.0), OptionError);
+  CHECK_THROWS_AS(protrusion(plane, std::nan("")), OptionError);
+}
+
+TEST_CASE("protrusion: > 0 on a bump, < 0 in a dimple, and an open sheet keeps its winding") {
+  for (double height : {0.1, -0.1}) {
+    Mesh m = plane_grid(40);  // [0, 1]², the bump at its centre
+    for (auto v : m.vertices()) {
+      auto q = m.point(v);
+      const double d2 = (q[0] - 0.5) * (q[0] - 0.5) + (q[1] - 0.5) * (q[1] - 0.5);
+      q[2] = height * std::exp(-d2 / (0.1 * 0.1));
+      m.set_point(v, q);
+    }
+    CHECK(orientation_sign(m) == 1.0);
+    const std::vector<double> p = protrusion(m, 0.08);
+    std::size_t centre = 0;  // the vertex nearest (0.5, 0.5)
+    double best = 1e9;
+    for (auto v : m.vertices()) {
+      const auto q = m.point(v);
+      const double d = std::hypot(q[0] - 0.5, q[1] - 0.5);
+      if (d < best) best = d, centre = static_cast<std::size_t>(v.idx());
+    }
+    if (height > 0) CHECK(p[centre] > 0.05);
+    else CHECK(p[centre] < -0.05);
+    // the winding flipped turns the normals, and the sheet is taken as it is: the sign flips
+    const std::vector<double> q = protrusion(with_flipped_faces(m), 0.08);
+    CHECK(q[centre] == Approx(-p[centre]).epsilon(1e-9));
+  }
+}
+
+TEST_CASE("protrusion: invariant to a rigid motion and scale, and to the mirror image of a closed mesh") {
+  const Mesh m = dumbbell(3);
+  const double r = 0.05 * mesh_scale(m);
+  const std::vector<double> p = protrusion(m, r);
+  const Mesh t = transformed(m, 7, 3.5, Vec3(10, -4, 2));
+  CHECK(max_abs_difference(protrusion(t, 3.5 * r), p) < 1e-9);
+  Mesh mirror = m;  // x -> −x: the winding now points in
+  for (auto v : mirror.vertices()) {
+    auto q = mirror.point(v);
+    q[0] = -q[0];
+    mirror.set_point(v, q);
+  }
+  CHECK(orientation_sign(mirror) == -1.0);
+  CHECK(max_abs_difference(protrusion(mirror, r), p) < 1e-9);
+}
+
+TEST_CASE("protrusion: the vertices asked only, fewer points nearly the same, the same bits on one thread") {
+  const Mesh m = icosphere(4, 1.0);  // 2 562 vertices
+  const std::size_t n = m.n_vertices();
+  const std::vector<double> all = protrusion(m, 0.4);
+  std::vector<unsigned char> only(n, 0);
+  for (std::size_t i = 0; i < n; i += 7) only[i] = 1;
+  const std::vector<double> some = protrusion(m, 0.4, &only);
+  for (std::size_t i = 0; i < n; ++i) CHECK(some[i] == (only[i] ? all[i] : 0.0));
+  // every second vertex as a point (by index: not evenly spread on a subdivided sphere): the
+  // centroids move little against the value, 0.4 / 4 = 0.1
+  const std::vector<double> half = protrusion(m, 0.4, nullptr, n / 2);
+  double mean_difference = 0;
+  for (std::size_t i = 0; i < n; ++i) mean_difference += std::abs(half[i] - all[i]) / double(n);
+  CHECK(mean_difference < 0.005);
+  CHECK(max_abs_difference(half, all) < 0.02);
+  const int threads = omp_get_max_threads();
+  omp_set_num_threads(1);
+  const std::vector<double> one = protrusion(m, 0.4);
+  omp_set_num_threads(threads);
+  CHECK(std::memcmp(one.data(), all.data(), n * sizeof(double)) == 0);
+  // an isolated vertex gets 0 and is no point
+  Mesh iso = m;
+  iso.add_vertex(Vec3(0, 0, 0.99));
+  const std::vector<double> pi = protrusion(iso, 0.4);
+  CHECK(pi.back() == 0.0);
+  REQUIRE(pi.size() == n + 1);
+  CHECK(max_abs_difference(std::vector<double>(pi.begin(), pi.end() - 1), all) == 0.0);
+}
+
+TEST_CASE("training: a cue's own ridge shrinks its weight only") {
+  std::vector<std::vector<double>> X, y;
+  random_cues(5, 3, 3000, [](const std::vector<double>& x, std::size_t i) {
+    return x[i * kFusionCues] + x[i * kFusionCues + 13];
+  }, X, y);
+  const auto free = train_fusion(X, y, 1.0);
+  CHECK(free[13] == Approx(free[0]).epsilon(0.05));
+  CHECK(train_fusion(X, y, 1.0, {}, {{"protrusion", 0.0}}) == free);
+  const auto shrunk = train_fusion(X, y, 1.0, {}, {{"protrusion", 30.0}});
+  // independent cues: the weight is the free one scaled by (d + 1) / (d + 1 + 30), d ≈ 3 meshes
+  CHECK(shrunk[13] == Approx(free[13] * 4.0 / 34.0).epsilon(0.05));
+  CHECK(shrunk[0] == Approx(free[0]).epsilon(0.01));
+  CHECK_THROWS_AS(train_fusion(X, y, 1.0, {}, {{"height", 1.0}}), OptionError);
+  CHECK_THROWS_AS(train_fusion(X, y, 1.0, {}, {{"protrusion", -1.0}}), OptionError);
+}

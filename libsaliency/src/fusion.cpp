@@ -18,12 +18,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <fstream>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 namespace meshsal {
 
@@ -36,6 +38,8 @@ void check_options(const FusionOptions& o) {
     throw OptionError("fusion: the coarse radius must be a positive number");
   if (!(o.coarse_share_spacing >= 0) || !std::isfinite(o.coarse_share_spacing))
     throw OptionError("fusion: the coarse share spacing must be a finite number >= 0 (grid cells)");
+  if (!(o.protrusion_radius > 0) || !std::isfinite(o.protrusion_radius))
+    throw OptionError("fusion: the protrusion radius must be a positive number");
   if (o.coarse_max_vertices < 1 || o.coarse_samples < 1)
     throw OptionError("fusion: the coarse descriptors need at least 1 vertex");
 }
@@ -282,7 +286,10 @@ std::vector<std::vector<int>> patch_rings(const Mesh& mesh, const std::vector<in
 // Coarse descriptors at every vertex, or at every k-th vertex and shared along the edges (BFS
 // from all samples at once, in index order: the nearest sample by hops, ties to the lower index).
 // The field keeps the computed rows only, and a zero row for the vertices that get none.
-Field coarse_descriptors(const Mesh& mesh, const FusionOptions& o, std::size_t* samples) {
+// `owner` (when not null) gets the vertex whose descriptor each row is (−1 for the zero row), or
+// stays empty when every vertex has its own row.
+Field coarse_descriptors(const Mesh& mesh, const FusionOptions& o, std::size_t* samples,
+                         std::vector<int>* owner = nullptr) {
   DescribeOptions d;
   d.radius = o.coarse_radius;
   const std::size_t nv = mesh.n_vertices();
@@ -331,28 +338,135 @@ Field coarse_descriptors(const Mesh& mesh, const FusionOptions& o, std::size_t* 
     f.row_of[i] = from[i] >= 0 ? static_cast<std::size_t>(from[i]) / stride : (rest[i] ? next_rest++ : zero_row);
   *samples += n_rest;
   f.rows = std::move(z);
+  if (owner) {
+    owner->assign(zero_row + 1, -1);
+    for (std::size_t i = 0; i < nv; ++i)
+      if (f.row_of[i] != zero_row && (from[i] == static_cast<int>(i) || rest[i])) (*owner)[f.row_of[i]] = static_cast<int>(i);
+  }
   return f;
 }
 
 }  // namespace
+
+double orientation_sign(const Mesh& mesh) {
+  constexpr double kEnclosing = 0.01;  // a sphere: volume / (area · scale) = 1/6 (scale 2R)
+  const std::vector<char> active = in_face(mesh);
+  Vec3 c(0, 0, 0);
+  double n = 0;
+  for (std::size_t i = 0; i < active.size(); ++i)
+    if (active[i]) c += mesh.point(Mesh::VertexHandle(static_cast<int>(i))), n += 1;
+  if (n == 0) return 1.0;
+  c /= n;
+  double volume = 0, area = 0;  // six times the signed volume about c, twice the area; face order
+  for (auto f : mesh.faces()) {
+    auto fv = mesh.cfv_iter(f);
+    const Vec3 p0 = mesh.point(*fv) - c;
+    const Vec3 p1 = mesh.point(*++fv) - c;
+    const Vec3 p2 = mesh.point(*++fv) - c;
+    volume += OpenMesh::dot(p0, OpenMesh::cross(p1, p2));
+    area += OpenMesh::cross(p1 - p0, p2 - p0).norm();
+  }
+  // an open sheet encloses next to nothing: its winding is taken as it is
+  return volume < -kEnclosing * area * mesh_scale(mesh) ? -1.0 : 1.0;
+}
+
+std::vector<double> protrusion(const Mesh& mesh, double radius, const std::vector<unsigned char>* only,
+                               std::size_t max_points) {
+  if (!(radius > 0) || !std::isfinite(radius)) throw OptionError("protrusion: the radius must be a positive number");
+  const std::size_t nv = mesh.n_vertices();
+  if (only && only->size() != nv) throw InputError("protrusion: the vertex mask has another length than the mesh");
+  std::vector<double> out(nv, 0.0);
+  const std::vector<char> active = in_face(mesh);
+  const std::vector<Vec3> normal = vertex_normals(mesh);
+  const std::vector<double> area = corner_areas(mesh);
+  // the points: every k-th vertex in a face (with area), in index order
+  std::size_t n_active = 0;
+  for (std::size_t i = 0; i < nv; ++i) n_active += active[i] && area[i] > 0;
+  if (n_active == 0) return out;
+  const std::size_t stride = max_points > 0 && n_active > max_points ? (n_active + max_points - 1) / max_points : 1;
+  std::vector<int> pts;
+  pts.reserve(n_active / stride + 1);
+  for (std::size_t i = 0, seen = 0; i < nv; ++i)
+    if (active[i] && area[i] > 0 && seen++ % stride == 0) pts.push_back(static_cast<int>(i));
+  // a grid of cells of side h >= radius, so that the ball around any vertex lies in the 27 cells
+  // around its own; the points sorted by cell, then by index
+  Vec3 lo(std::numeric_limits<double>::max()), hi(-std::numeric_limits<double>::max());
+  for (std::size_t i = 0; i < nv; ++i)  // over every vertex asked about, not just the points
+    if (active[i]) lo.minimize(mesh.point(Mesh::VertexHandle(static_cast<int>(i)))), hi.maximize(mesh.point(Mesh::VertexHandle(static_cast<int>(i))));
+  constexpr std::int64_t kCells = std::int64_t(1) << 20;
+  const double extent = std::max({hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]});
+  const double h = std::max(radius, extent / double(kCells - 2));
+  auto cell = [&](const Vec3& p, int axis) {
+    return static_cast<std::int64_t>(std::floor((p[axis] - lo[axis]) / h));
+  };
+  auto key = [&](std::int64_t x, std::int64_t y, std::int64_t z) { return (x * kCells + y) * kCells + z; };
+  std::vector<std::pair<std::int64_t, int>> sorted(pts.size());
+  for (std::size_t k = 0; k < pts.size(); ++k) {
+    const Vec3& p = mesh.point(Mesh::VertexHandle(pts[k]));
+    sorted[k] = {key(cell(p, 0), cell(p, 1), cell(p, 2)), pts[k]};
+  }
+  std::sort(sorted.begin(), sorted.end());
+  std::vector<std::int64_t> keys(sorted.size());
+  for (std::size_t k = 0; k < sorted.size(); ++k) keys[k] = sorted[k].first;
+  const double r2 = radius * radius, sign = orientation_sign(mesh);
+  const auto n = static_cast<std::ptrdiff_t>(nv);
+#pragma omp parallel for schedule(dynamic, 512)
+  for (std::ptrdiff_t vi = 0; vi < n; ++vi) {  // each vertex its own entry; sums in a fixed order
+    const auto i = static_cast<std::size_t>(vi);
+    if (!active[i] || (only && !(*only)[i]) || normal[i].sqrnorm() == 0) continue;
+    const Vec3& p = mesh.point(Mesh::VertexHandle(static_cast<int>(i)));
+    const Vec3& nrm = normal[i];
+    const std::int64_t cx = cell(p, 0), cy = cell(p, 1), cz = cell(p, 2);
+    double a = 0;
+    Vec3 m(0, 0, 0);  // Σ a_j (p_j − p)
+    for (std::int64_t x = cx - 1; x <= cx + 1; ++x)
+      for (std::int64_t y = cy - 1; y <= cy + 1; ++y) {
+        if (x < 0 || y < 0 || x >= kCells || y >= kCells) continue;
+        const std::int64_t z0 = std::max<std::int64_t>(cz - 1, 0), z1 = std::min<std::int64_t>(cz + 1, kCells - 1);
+        if (z0 > z1) continue;
+        // the three cells (x, y, z0..z1) are contiguous in key order
+        auto b = std::lower_bound(keys.begin(), keys.end(), key(x, y, z0));
+        const auto e = std::upper_bound(b, keys.end(), key(x, y, z1));
+        for (; b != e; ++b) {
+          const int j = sorted[static_cast<std::size_t>(b - keys.begin())].second;
+          const Vec3 d = mesh.point(Mesh::VertexHandle(j)) - p;
+          if (d.sqrnorm() > r2 || OpenMesh::dot(normal[static_cast<std::size_t>(j)], nrm) <= 0) continue;
+          const double aj = area[static_cast<std::size_t>(j)];
+          a += aj, m += aj * d;
+        }
+      }
+    if (a > 0) out[i] = -sign * OpenMesh::dot(nrm, m) / (a * radius);
+  }
+  return out;
+}
 
 const std::array<const char*, kFusionCues>& fusion_cue_names() {
   static const std::array<const char*, kFusionCues> names{
       "curvature",         "log_curvature",     "chain",             "foreground",
       "distance",          "rarity",            "global_contrast",   "local_contrast",
       "coarse_distance",   "coarse_rarity",     "coarse_global_contrast", "coarse_local_contrast",
-      "spread_curvature"};
+      "spread_curvature",  "protrusion",        "coarse_protrusion"};
   return names;
 }
 
 std::array<double, kFusionCues> default_fusion_weights() {
   // `meshsal-eval --dataset ../shared/data/gaze --train-fusion weights.txt --train-without
-  // spread_curvature` (ridge 1, the default; docs/evaluation.md), 2026-12-17 (segments on 1500
-  // supervertices, docs/segment.md). spread_curvature stays at 0: fitted, it raises the gaze
-  // figures and lowers the feature points' (docs/evaluation.md), so the protocol does not choose it.
-  return {0.060621, 0.0632859, -0.0598842, -0.0181918,
-          0.0342839, -0.0471387, -0.0350466, -0.0704374,
-          0.0387296, 0.00572625, 0.036768, 0.129335, 0.0};
+  // spread_curvature --cue-ridge protrusion=70,coarse_protrusion=70` (ridge 1, the default;
+  // docs/evaluation.md), 2026-12-18. spread_curvature stays at 0 and the protrusions' weights are
+  // shrunk: fitted freely, they raise the gaze figures and lower the feature points' below what the
+  // protocol accepts (docs/evaluation.md), so it does not choose them.
+  return {0.0583925, 0.0564203, -0.0573154, -0.0179354,
+          0.0296708, -0.0386576, -0.0357158, -0.0698939,
+          0.0317688, 0.00345752, 0.0300549, 0.123893,
+          0, 0.0256406, 0.0231643};
+}
+
+std::array<double, kFusionCues> gaze_fusion_weights() {
+  // The same command without --cue-ridge (docs/evaluation.md), 2026-12-18.
+  return {0.0503196, 0.0317036, -0.0487879, -0.018598,
+          0.0121199, -0.00849337, -0.0378248, -0.0694034,
+          0.00760874, -0.00366636, 0.00653857, 0.106046,
+          0, 0.126837, 0.0947041};
 }
 
 double curvature_spread(const std::vector<double>& abs_h, const std::vector<double>& area,
@@ -380,8 +494,8 @@ double curvature_spread(const std::vector<double>& abs_h, const std::vector<doub
 namespace {
 
 // The patch-level cues (foreground and the six contrasts) are smoothed; the others are not.
-constexpr std::array<bool, kFusionCues> kPatchCue{false, false, false, true,  false, true,
-                                                  true,  true,  false, true,  true,  true, false};
+constexpr std::array<bool, kFusionCues> kPatchCue{false, false, false, true,  false, true,  true,  true,
+                                                  false, true,  true,  true,  false, false, false};
 constexpr int kPatchSteps = 3;  // averaging steps over the patch graph
 
 // What the cues are made of (column() makes one at a time, z-scored, the patch cues not yet
@@ -393,6 +507,7 @@ struct RawCues {
   std::vector<float> chain, foreground;  // the chain's smoothed map and S_f, per vertex
   ScaleCues fine, coarse;
   double spread = 0;                     // curvature_spread()
+  std::vector<double> protrusion, coarse_protrusion;  // per vertex
   std::vector<int> patch;
   std::vector<std::vector<int>> ring1;   // patch graph
   std::vector<char> active;
@@ -434,7 +549,26 @@ RawCues raw_cues(const Mesh& mesh, const FusionOptions& o) {
   const std::vector<double> area = corner_areas(mesh);
   const auto ring2 = patch_rings(mesh, patch, n_patches, rc.ring1);
   // the coarse field holds its samples' rows only; the fine one points into meshsal.zernike
-  rc.coarse = scale_cues(coarse_descriptors(mesh, o, &rc.coarse_samples), patch, n_patches, area, active, ring2);
+  std::vector<int> owner;  // the vertex of each coarse row, when they are shared
+  {
+    const Field coarse = coarse_descriptors(mesh, o, &rc.coarse_samples, &owner);
+    rc.coarse = scale_cues(coarse, patch, n_patches, area, active, ring2);
+    const double scale = mesh_scale(mesh);
+    rc.protrusion = protrusion(mesh, o.protrusion_radius * scale);
+    if (owner.empty()) {
+      rc.coarse_protrusion = protrusion(mesh, o.coarse_radius * scale);
+    } else {  // at the coarse descriptors' vertices, shared as their descriptors are
+      std::vector<unsigned char> at(nv, 0);
+      for (int v : owner)
+        if (v >= 0) at[static_cast<std::size_t>(v)] = 1;
+      const std::vector<double> p = protrusion(mesh, o.coarse_radius * scale, &at);
+      rc.coarse_protrusion.assign(nv, 0.0);
+      for (std::size_t i = 0; i < nv; ++i) {
+        const int v = owner[coarse.row_of[i]];
+        rc.coarse_protrusion[i] = v >= 0 ? p[static_cast<std::size_t>(v)] : 0.0;
+      }
+    }
+  }
   {
     Field z;
     z.d = dim;
@@ -487,6 +621,8 @@ void column(const RawCues& rc, int k, std::vector<double>& c) {
     case 9: per_patch(rc.coarse.rarity); break;
     case 10: per_patch(rc.coarse.global); break;
     case 11: per_patch(rc.coarse.local); break;
+    case 13: c = rc.protrusion; break;
+    case 14: c = rc.coarse_protrusion; break;
     default: throw std::logic_error("fusion: no cue " + std::to_string(k));
   }
   zscore(c, rc.active);
@@ -565,6 +701,7 @@ FusionResult fuse(Mesh& mesh, const FusionOptions& o) {
   const auto& names = fusion_cue_names();
   for (int k = 0; k < kFusionCues; ++k) rec.option(std::string("w_") + names[static_cast<std::size_t>(k)], o.weights[static_cast<std::size_t>(k)]);
   rec.option("coarse_radius", o.coarse_radius)
+      .option("protrusion_radius", o.protrusion_radius)
       .option("coarse_max_vertices", static_cast<long long>(o.coarse_max_vertices))
       .option("coarse_samples", static_cast<long long>(o.coarse_samples))
       .option("coarse_share_spacing", o.coarse_share_spacing)
@@ -581,7 +718,8 @@ FusionResult fuse(Mesh& mesh, const FusionOptions& o) {
 
 std::array<double, kFusionCues> train_fusion(const std::vector<std::vector<double>>& cues,
                                              const std::vector<std::vector<double>>& target, double ridge,
-                                             const std::vector<std::string>& held_at_zero) {
+                                             const std::vector<std::string>& held_at_zero,
+                                             const std::vector<std::pair<std::string, double>>& cue_ridge) {
   if (cues.size() != target.size() || cues.empty()) throw InputError("train_fusion: one cue matrix per ground truth needed");
   if (!(ridge >= 0) || !std::isfinite(ridge)) throw OptionError("train_fusion: the ridge must be >= 0");
   std::array<bool, kFusionCues> fitted;
@@ -624,6 +762,13 @@ std::array<double, kFusionCues> train_fusion(const std::vector<std::vector<doubl
     Xty += b / cnt;
   }
   XtX.diagonal().array() += ridge;
+  for (const auto& [name, extra] : cue_ridge) {
+    const auto it = std::find_if(names.begin(), names.end(), [&](const char* c) { return name == c; });
+    if (it == names.end()) throw OptionError("train_fusion: unknown cue '" + name + "'");
+    if (!(extra >= 0) || !std::isfinite(extra)) throw OptionError("train_fusion: the ridge of cue '" + name + "' must be >= 0");
+    const auto k = static_cast<int>(it - names.begin());
+    XtX(k, k) += extra;
+  }
   const Eigen::VectorXd w = XtX.ldlt().solve(Xty);
   std::array<double, kFusionCues> out{};
   for (int k = 0; k < kFusionCues; ++k) out[static_cast<std::size_t>(k)] = fitted[static_cast<std::size_t>(k)] ? w[k] : 0.0;
@@ -643,6 +788,7 @@ void write_fusion_weights(const std::array<double, kFusionCues>& w, const std::s
 }
 
 std::array<double, kFusionCues> read_fusion_weights(const std::string& path) {
+  constexpr std::size_t kFirstLaterCue = 12;  // spread_curvature
   std::ifstream in(path);
   if (!in) throw IOError("cannot open " + path);
   std::array<double, kFusionCues> w{};
@@ -667,8 +813,9 @@ std::array<double, kFusionCues> read_fusion_weights(const std::string& path) {
     if (seen[k]) throw InputError(path + " line " + std::to_string(lineno) + ": cue '" + name + "' given twice");
     seen[k] = true, w[k] = value;
   }
-  // a file written before spread_curvature existed (it is the last cue) names the others only
-  for (std::size_t k = 0; k + 1 < seen.size(); ++k)
+  // a file written before spread_curvature and the protrusions existed (the last three cues)
+  // names the others only: those get 0
+  for (std::size_t k = 0; k < kFirstLaterCue; ++k)
     if (!seen[k]) throw InputError(path + ": no weight for cue '" + names[k] + "'");
   return w;
 }

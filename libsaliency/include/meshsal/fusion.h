@@ -2,12 +2,12 @@
 //
 // The paper's chain alone does not agree with people (docs/evaluation.md): on the gaze set its
 // map is at chance and below |mean curvature|, and once curvature is known it points away from
-// where people look. The fusion keeps the chain as two cues among thirteen and learns, on the dev
+// where people look. The fusion keeps the chain as two cues among fifteen and learns, on the dev
 // gaze meshes, how much each says about fixations:
 //
 //   S(v) = minmax( Σ_k w_k · zscore(c_k)(v) )
 //
-// over the thirteen per-vertex cues c_k below, each z-scored over the mesh's vertices that belong
+// over the fifteen per-vertex cues c_k below, each z-scored over the mesh's vertices that belong
 // to a face (a constant cue gives 0; cue 12 is scaled after). The cues (all invariant to
 // rotation, translation and uniform scale; none uses an axis of the file):
 //    0 |H|, the mean curvature (baselines.h);          1 log(|H| + 10⁻³ median |H|);
@@ -25,6 +25,10 @@
 //      the weight of |H| can depend on how its curvature is distributed (machined parts, whose
 //      creases people follow, against organic shapes). Its built-in weight is 0 (see
 //      default_fusion_weights); `--train-fusion` fits it unless told `--train-without`.
+//   13 / 14 protrusion at `protrusion_radius` (r = 1.5 %) and at `coarse_radius` (6 %): how far the
+//      vertex stands out of the surface around it along its normal (protrusion() below), > 0 on
+//      tips and bumps, < 0 in hollows. Where people look, at equal curvature, is where the shape
+//      sticks out (docs/evaluation.md); |H| and the descriptors' moduli do not have the sign.
 // Weights come from `meshsal-eval --dataset DIR --train-fusion FILE` (ridge least squares of the
 // per-mesh z-scored fixation time on the z-scored cues, every dev mesh weighted alike); the
 // defaults are that command's output on ../shared/data/gaze with `--train-without
@@ -48,11 +52,12 @@
 #include <array>
 #include <cstddef>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace meshsal {
 
-inline constexpr int kFusionCues = 13;
+inline constexpr int kFusionCues = 15;
 
 /// 1 / (1 + (κ / 10)²), κ the kurtosis (fourth standardised moment) of `abs_h` over the active
 /// vertices, weighted by `area`: ~0 for a mesh whose curvature sits in a few spots (κ in the
@@ -62,15 +67,43 @@ inline constexpr int kFusionCues = 13;
 double curvature_spread(const std::vector<double>& abs_h, const std::vector<double>& area,
                         const std::vector<char>& active);
 
+/// +1, or −1 when the signed volume V of the mesh about the centroid of its vertices in a face is
+/// negative and encloses something, V < −0.01 · area · mesh_scale (a sphere: V = area · scale / 6):
+/// faces wound inwards, or a mirrored copy of a closed or nearly closed mesh. What the protrusion
+/// multiplies by, so that "outwards" means the same for such a mesh and its mirror image. An open
+/// sheet (a height field, a scan of one side) encloses next to nothing and keeps its winding (+1),
+/// as does an empty mesh.
+double orientation_sign(const Mesh& mesh);
+/// How far each vertex stands out of the surface around it, at `radius` (mesh units):
+///   orientation_sign · n_v · (p_v − c_v) / radius,
+/// n_v the unit area-weighted vertex normal, c_v the centroid, weighted by corner area (a third
+/// of each incident face's area), of the vertices within `radius` of p_v whose normal makes an
+/// acute angle with n_v (so that the far side of a thin part does not count). > 0 on tips, bumps
+/// and ridges, < 0 in hollows and creases, ~0 on planes and saddles; a sphere of radius ρ ≫ r gives
+/// r / (4ρ) (the centroid of the cap within r of a point lies r²/(4ρ) inwards, for r ≤ ρ√2).
+/// Invariant to rotation, translation, uniform scale (with the radius), and to mirroring a mesh
+/// that encloses a volume (orientation_sign).
+/// The vertices among which c_v is taken: every vertex in a face with area when there are at most
+/// `max_points` of them (0 = no limit), else every k-th of them in index order (k the smallest that
+/// keeps ≤ max_points), which bounds the work on dense meshes. `only` (one flag per vertex):
+/// compute these vertices only. Vertices not in a face, without a normal, or not asked: 0.
+/// Deterministic for any thread count. Throws OptionError for a radius that is not positive.
+std::vector<double> protrusion(const Mesh& mesh, double radius, const std::vector<unsigned char>* only = nullptr,
+                               std::size_t max_points = 100000);
 /// The cues' names, in order (as in the weights files and the run record).
 const std::array<const char*, kFusionCues>& fusion_cue_names();
 
-/// The weights trained on the dev gaze set (see above).
+/// The weights trained on the dev gaze set (see above), the protrusions' weights shrunk by a
+/// further ridge of 70 each (`--cue-ridge`), so that the feature points keep their score.
 std::array<double, kFusionCues> default_fusion_weights();
+/// The same fit without the further ridge (`--preset gaze`): the best held-out agreement with
+/// gaze, and lower feature-point figures (docs/evaluation.md).
+std::array<double, kFusionCues> gaze_fusion_weights();
 
 struct FusionOptions {
   std::array<double, kFusionCues> weights = default_fusion_weights();  ///< one per cue
   double coarse_radius = 0.06;              ///< coarse descriptor radius, fraction of mesh_scale
+  double protrusion_radius = 0.015;         ///< the fine protrusion's radius, fraction of mesh_scale
   std::size_t coarse_max_vertices = 30000;  ///< up to this many vertices, coarse descriptors at all
   std::size_t coarse_samples = 3000;        ///< above it, at this many (every k-th vertex)
   /// Up to coarse_max_vertices: the coarse descriptors' sharing (DescribeOptions::share_spacing,
@@ -83,7 +116,7 @@ struct FusionResult {
   double min_value = 0.0, max_value = 0.0;  ///< the fused sum's range before normalisation
 };
 
-/// The thirteen cues per mesh vertex (row-major n_vertices × kFusionCues), each z-scored over the
+/// The fifteen cues per mesh vertex (row-major n_vertices × kFusionCues), each z-scored over the
 /// vertices in a face (the others get 0). Needs meshsal.zernike, meshsal.patch,
 /// meshsal.saliency_foreground and meshsal.saliency (MissingPropertyError naming the stage).
 std::vector<double> fusion_cues(const Mesh& mesh, const FusionOptions& options = {},
@@ -99,12 +132,15 @@ FusionResult fuse(Mesh& mesh, const FusionOptions& options = {});
 /// the same order (NaN = no value, left out). Each mesh's target is z-scored and each mesh counts
 /// alike; the intercept is fitted and dropped (the map is min-max normalised). `ridge` is added
 /// to the diagonal of the averaged normal equations. The cues named in `held_at_zero` are left
-/// out of the fit (weight 0, the others as if those columns did not exist); an unknown name
-/// throws OptionError.
+/// out of the fit (weight 0, the others as if those columns did not exist). `cue_ridge` adds a
+/// further ridge to the named cues' diagonal entries only (each z-scored cue's entry is about the
+/// number of meshes), which shrinks their weights and lets the others take up what they can.
+/// An unknown name, or a cue ridge that is negative or not finite, throws OptionError.
 std::array<double, kFusionCues> train_fusion(const std::vector<std::vector<double>>& cues,
                                              const std::vector<std::vector<double>>& target,
                                              double ridge = 1.0,
-                                             const std::vector<std::string>& held_at_zero = {});
+                                             const std::vector<std::string>& held_at_zero = {},
+                                             const std::vector<std::pair<std::string, double>>& cue_ridge = {});
 
 /// Weights file: one line per cue, "name weight" (the order of fusion_cue_names; '#' comments).
 void write_fusion_weights(const std::array<double, kFusionCues>& weights, const std::string& path);
