@@ -337,7 +337,7 @@ TEST_CASE("render: --range fixes the colour range, the old --range-min/--range-m
   CHECK(run_command(r + d + "x.png --range-mode fixed" + common + " 2>&1", &err) == 64);
 }
 
-TEST_CASE("--preset gaze is the fusion with the gaze weights, another map than the default") {
+TEST_CASE("the gaze preset is the fusion with the gaze weights, another map than the default") {
   const std::string dir = temp_dir(), gaze = dir + "/cli_gaze.txt", def = dir + "/cli_default.txt",
                     file = dir + "/cli_gaze_file.txt", w = dir + "/cli_gaze_weights.txt";
   meshsal::write_fusion_weights(meshsal::gaze_fusion_weights(), w);

@@ -283,6 +283,26 @@ std::vector<std::vector<int>> patch_rings(const Mesh& mesh, const std::vector<in
   return ring2;
 }
 
+// For each vertex the sample nearest to it along the edges (BFS from all samples at once, in
+// index order: the nearest by hops, ties to the lower index), −1 where no sample is reachable.
+std::vector<int> nearest_sample(const Mesh& mesh, const std::vector<unsigned char>& sample) {
+  const std::size_t nv = mesh.n_vertices();
+  std::vector<int> start, ring;  // the one-rings in circulation order (vv_range's)
+  vertex_rings(mesh, start, ring);
+  std::vector<int> from(nv, -1), queue;  // first in, first out: queue[head..]
+  queue.reserve(nv);
+  for (std::size_t i = 0; i < nv; ++i)
+    if (sample[i]) from[i] = static_cast<int>(i), queue.push_back(static_cast<int>(i));
+  for (std::size_t head = 0; head < queue.size(); ++head) {
+    const int v = queue[head];
+    for (int k = start[v]; k < start[v + 1]; ++k) {
+      const auto u = static_cast<std::size_t>(ring[static_cast<std::size_t>(k)]);
+      if (from[u] < 0) from[u] = from[static_cast<std::size_t>(v)], queue.push_back(static_cast<int>(u));
+    }
+  }
+  return from;
+}
+
 // Coarse descriptors at every vertex, or at every k-th vertex and shared along the edges (BFS
 // from all samples at once, in index order: the nearest sample by hops, ties to the lower index).
 // The field keeps the computed rows only, and a zero row for the vertices that get none.
@@ -304,21 +324,9 @@ Field coarse_descriptors(const Mesh& mesh, const FusionOptions& o, std::size_t* 
   std::vector<unsigned char> only(nv, 0);
   for (std::size_t i = 0; i < nv; i += stride) only[i] = 1;
   std::vector<float> z = zernike_descriptors_of(mesh, d, only);
-  // the one-rings in circulation order (vv_range's)
-  std::vector<int> start, ring;
-  vertex_rings(mesh, start, ring);
-  std::vector<int> from(nv, -1), queue;  // first in, first out: queue[head..]
-  queue.reserve(nv);
-  for (std::size_t i = 0; i < nv; ++i)
-    if (only[i]) from[i] = static_cast<int>(i), queue.push_back(static_cast<int>(i));
-  *samples = queue.size();
-  for (std::size_t head = 0; head < queue.size(); ++head) {
-    const int v = queue[head];
-    for (int k = start[v]; k < start[v + 1]; ++k) {
-      const auto u = static_cast<std::size_t>(ring[static_cast<std::size_t>(k)]);
-      if (from[u] < 0) from[u] = from[static_cast<std::size_t>(v)], queue.push_back(static_cast<int>(u));
-    }
-  }
+  const std::vector<int> from = nearest_sample(mesh, only);
+  *samples = 0;
+  for (unsigned char flag : only) *samples += flag;
   // rows: the samples' (vertex i = r·stride is row r, zernike_descriptors_of's order), then the
   // vertices of a face in a component without a sample (they get their own descriptor), then 0
   f.row_of.assign(nv, 0);
@@ -370,15 +378,29 @@ double orientation_sign(const Mesh& mesh) {
   return volume < -kEnclosing * area * mesh_scale(mesh) ? -1.0 : 1.0;
 }
 
-std::vector<double> protrusion(const Mesh& mesh, double radius, const std::vector<unsigned char>* only,
-                               std::size_t max_points) {
+namespace {
+
+// What every protrusion radius shares.
+struct SurfaceSamples {
+  std::vector<char> active;
+  std::vector<Vec3> normal;
+  std::vector<double> area;
+  double sign = 1.0;
+};
+
+SurfaceSamples surface_samples(const Mesh& mesh) {
+  return {in_face(mesh), vertex_normals(mesh), corner_areas(mesh), orientation_sign(mesh)};
+}
+
+std::vector<double> protrusion_of(const Mesh& mesh, const SurfaceSamples& g, double radius,
+                                  const std::vector<unsigned char>* only, std::size_t max_points) {
   if (!(radius > 0) || !std::isfinite(radius)) throw OptionError("protrusion: the radius must be a positive number");
   const std::size_t nv = mesh.n_vertices();
   if (only && only->size() != nv) throw InputError("protrusion: the vertex mask has another length than the mesh");
   std::vector<double> out(nv, 0.0);
-  const std::vector<char> active = in_face(mesh);
-  const std::vector<Vec3> normal = vertex_normals(mesh);
-  const std::vector<double> area = corner_areas(mesh);
+  const std::vector<char>& active = g.active;
+  const std::vector<Vec3>& normal = g.normal;
+  const std::vector<double>& area = g.area;
   // the points: every k-th vertex in a face (with area), in index order
   std::size_t n_active = 0;
   for (std::size_t i = 0; i < nv; ++i) n_active += active[i] && area[i] > 0;
@@ -408,7 +430,19 @@ std::vector<double> protrusion(const Mesh& mesh, double radius, const std::vecto
   std::sort(sorted.begin(), sorted.end());
   std::vector<std::int64_t> keys(sorted.size());
   for (std::size_t k = 0; k < sorted.size(); ++k) keys[k] = sorted[k].first;
-  const double r2 = radius * radius, sign = orientation_sign(mesh);
+  const double r2 = radius * radius, sign = g.sign;
+  // with a point stride, and every vertex asked: the value at the points only, each other vertex
+  // taking its nearest point's along the edges (a few edges away, against a radius of many)
+  std::vector<unsigned char> at;
+  std::vector<int> from;
+  if (!only && stride > 1) {
+    at.assign(nv, 0);
+    for (int i : pts) at[static_cast<std::size_t>(i)] = 1;
+    from = nearest_sample(mesh, at);
+    for (std::size_t i = 0; i < nv; ++i)  // a component without a point: its own values
+      if (active[i] && from[i] < 0) at[i] = 1;
+    only = &at;
+  }
   const auto n = static_cast<std::ptrdiff_t>(nv);
 #pragma omp parallel for schedule(dynamic, 512)
   for (std::ptrdiff_t vi = 0; vi < n; ++vi) {  // each vertex its own entry; sums in a fixed order
@@ -437,7 +471,18 @@ std::vector<double> protrusion(const Mesh& mesh, double radius, const std::vecto
       }
     if (a > 0) out[i] = -sign * OpenMesh::dot(nrm, m) / (a * radius);
   }
+  if (!from.empty())
+    for (std::size_t i = 0; i < nv; ++i)
+      if (active[i] && from[i] >= 0 && from[i] != static_cast<int>(i)) out[i] = out[static_cast<std::size_t>(from[i])];
   return out;
+}
+
+}  // namespace
+
+std::vector<double> protrusion(const Mesh& mesh, double radius, const std::vector<unsigned char>* only,
+                               std::size_t max_points) {
+  if (!(radius > 0) || !std::isfinite(radius)) throw OptionError("protrusion: the radius must be a positive number");
+  return protrusion_of(mesh, surface_samples(mesh), radius, only, max_points);
 }
 
 const std::array<const char*, kFusionCues>& fusion_cue_names() {
@@ -554,14 +599,16 @@ RawCues raw_cues(const Mesh& mesh, const FusionOptions& o) {
     const Field coarse = coarse_descriptors(mesh, o, &rc.coarse_samples, &owner);
     rc.coarse = scale_cues(coarse, patch, n_patches, area, active, ring2);
     const double scale = mesh_scale(mesh);
-    rc.protrusion = protrusion(mesh, o.protrusion_radius * scale);
+    const SurfaceSamples g{active, vertex_normals(mesh), area, orientation_sign(mesh)};
+    constexpr std::size_t kPoints = 100000;  // protrusion()'s default
+    rc.protrusion = protrusion_of(mesh, g, o.protrusion_radius * scale, nullptr, kPoints);
     if (owner.empty()) {
-      rc.coarse_protrusion = protrusion(mesh, o.coarse_radius * scale);
+      rc.coarse_protrusion = protrusion_of(mesh, g, o.coarse_radius * scale, nullptr, kPoints);
     } else {  // at the coarse descriptors' vertices, shared as their descriptors are
       std::vector<unsigned char> at(nv, 0);
       for (int v : owner)
         if (v >= 0) at[static_cast<std::size_t>(v)] = 1;
-      const std::vector<double> p = protrusion(mesh, o.coarse_radius * scale, &at);
+      const std::vector<double> p = protrusion_of(mesh, g, o.coarse_radius * scale, &at, kPoints);
       rc.coarse_protrusion.assign(nv, 0.0);
       for (std::size_t i = 0; i < nv; ++i) {
         const int v = owner[coarse.row_of[i]];

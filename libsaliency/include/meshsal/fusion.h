@@ -85,8 +85,11 @@ double orientation_sign(const Mesh& mesh);
 /// that encloses a volume (orientation_sign).
 /// The vertices among which c_v is taken: every vertex in a face with area when there are at most
 /// `max_points` of them (0 = no limit), else every k-th of them in index order (k the smallest that
-/// keeps ≤ max_points), which bounds the work on dense meshes. `only` (one flag per vertex):
-/// compute these vertices only. Vertices not in a face, without a normal, or not asked: 0.
+/// keeps ≤ max_points), which bounds the work on dense meshes; then, when `only` is null, the
+/// value is computed at those points only and every other vertex takes that of the point nearest
+/// to it along the edges (ties: the lower index; a component without a point computes its own).
+/// `only` (one flag per vertex): compute these vertices only, each its own value. Vertices not in
+/// a face, without a normal, or not asked: 0.
 /// Deterministic for any thread count. Throws OptionError for a radius that is not positive.
 std::vector<double> protrusion(const Mesh& mesh, double radius, const std::vector<unsigned char>* only = nullptr,
                                std::size_t max_points = 100000);
