@@ -805,8 +805,7 @@ int main(int argc, char** argv) {
       }
       if (eq == std::string::npos || eq == 0 || used == 0 || used != f.size() - eq - 1)
         throw OptionError("--cue-ridge " + f + ": expected NAME=VALUE");
-      const auto& names = fusion_cue_names();
-      if (std::find_if(names.begin(), names.end(), [&](const char* c) { return f.substr(0, eq) == c; }) == names.end())
+      if (fusion_cue_index(f.substr(0, eq)) < 0)
         throw OptionError("--cue-ridge " + f + ": no cue '" + f.substr(0, eq) + "'");
       if (!(value >= 0) || !std::isfinite(value)) throw OptionError("--cue-ridge " + f + ": the ridge must be >= 0");
       cue_ridge.emplace_back(f.substr(0, eq), value);

@@ -494,6 +494,12 @@ const std::array<const char*, kFusionCues>& fusion_cue_names() {
   return names;
 }
 
+int fusion_cue_index(const std::string& name) {
+  const auto& names = fusion_cue_names();
+  const auto it = std::find_if(names.begin(), names.end(), [&](const char* c) { return name == c; });
+  return it == names.end() ? -1 : static_cast<int>(it - names.begin());
+}
+
 std::array<double, kFusionCues> default_fusion_weights() {
   // `meshsal-eval --dataset ../shared/data/gaze --train-fusion weights.txt --train-without
   // spread_curvature --cue-ridge protrusion=70,coarse_protrusion=70` (ridge 1, the default;
@@ -771,11 +777,17 @@ std::array<double, kFusionCues> train_fusion(const std::vector<std::vector<doubl
   if (!(ridge >= 0) || !std::isfinite(ridge)) throw OptionError("train_fusion: the ridge must be >= 0");
   std::array<bool, kFusionCues> fitted;
   fitted.fill(true);
-  const auto& names = fusion_cue_names();
   for (const std::string& name : held_at_zero) {
-    const auto it = std::find_if(names.begin(), names.end(), [&](const char* c) { return name == c; });
-    if (it == names.end()) throw OptionError("train_fusion: unknown cue '" + name + "'");
-    fitted[static_cast<std::size_t>(it - names.begin())] = false;
+    const int k = fusion_cue_index(name);
+    if (k < 0) throw OptionError("train_fusion: unknown cue '" + name + "'");
+    fitted[static_cast<std::size_t>(k)] = false;
+  }
+  std::vector<std::pair<int, double>> extra_ridge;  // resolved before any work
+  for (const auto& [name, extra] : cue_ridge) {
+    const int k = fusion_cue_index(name);
+    if (k < 0) throw OptionError("train_fusion: unknown cue '" + name + "'");
+    if (!(extra >= 0) || !std::isfinite(extra)) throw OptionError("train_fusion: the ridge of cue '" + name + "' must be >= 0");
+    extra_ridge.emplace_back(k, extra);
   }
   constexpr int n = kFusionCues + 1;  // + intercept
   Eigen::MatrixXd XtX = Eigen::MatrixXd::Zero(n, n);
@@ -809,13 +821,7 @@ std::array<double, kFusionCues> train_fusion(const std::vector<std::vector<doubl
     Xty += b / cnt;
   }
   XtX.diagonal().array() += ridge;
-  for (const auto& [name, extra] : cue_ridge) {
-    const auto it = std::find_if(names.begin(), names.end(), [&](const char* c) { return name == c; });
-    if (it == names.end()) throw OptionError("train_fusion: unknown cue '" + name + "'");
-    if (!(extra >= 0) || !std::isfinite(extra)) throw OptionError("train_fusion: the ridge of cue '" + name + "' must be >= 0");
-    const auto k = static_cast<int>(it - names.begin());
-    XtX(k, k) += extra;
-  }
+  for (const auto& [k, extra] : extra_ridge) XtX(k, k) += extra;
   const Eigen::VectorXd w = XtX.ldlt().solve(Xty);
   std::array<double, kFusionCues> out{};
   for (int k = 0; k < kFusionCues; ++k) out[static_cast<std::size_t>(k)] = fitted[static_cast<std::size_t>(k)] ? w[k] : 0.0;
@@ -854,9 +860,9 @@ std::array<double, kFusionCues> read_fusion_weights(const std::string& path) {
     std::string rest;
     if (!(ls >> value) || (ls >> rest) || !std::isfinite(value))
       throw InputError(path + " line " + std::to_string(lineno) + ": expected 'cue weight'");
-    const auto it = std::find_if(names.begin(), names.end(), [&](const char* c) { return name == c; });
-    if (it == names.end()) throw InputError(path + " line " + std::to_string(lineno) + ": unknown cue '" + name + "'");
-    const auto k = static_cast<std::size_t>(it - names.begin());
+    const int index = fusion_cue_index(name);
+    if (index < 0) throw InputError(path + " line " + std::to_string(lineno) + ": unknown cue '" + name + "'");
+    const auto k = static_cast<std::size_t>(index);
     if (seen[k]) throw InputError(path + " line " + std::to_string(lineno) + ": cue '" + name + "' given twice");
     seen[k] = true, w[k] = value;
   }

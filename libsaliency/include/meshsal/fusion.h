@@ -95,6 +95,8 @@ std::vector<double> protrusion(const Mesh& mesh, double radius, const std::vecto
                                std::size_t max_points = 100000);
 /// The cues' names, in order (as in the weights files and the run record).
 const std::array<const char*, kFusionCues>& fusion_cue_names();
+/// The index of the cue of that name in fusion_cue_names(), or −1 for no such cue.
+int fusion_cue_index(const std::string& name);
 
 /// The weights trained on the dev gaze set (see above), the protrusions' weights shrunk by a
 /// further ridge of 70 each (`--cue-ridge`), so that the feature points keep their score.
