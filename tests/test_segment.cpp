@@ -16,6 +16,7 @@
 #include <functional>
 #include <limits>
 #include <map>
+#include <numeric>
 #include <queue>
 #include <random>
 #include <set>
@@ -263,6 +264,63 @@ TEST_CASE("the geodesic Voronoi cells are those of farthest-point sampling by it
     CHECK(differ == 0);
     CHECK(got.back() == -1);
     CHECK(*std::max_element(got.begin(), got.end()) == parts - 1);
+  }
+}
+
+// The sweeps of a large region run in Morton order of its points (segment_graph.cpp); every
+// choice between nodes is made in the caller's numbering, so the seeds, distances and cells are
+// those of the sweep in the mesh's order: on the bunny with a moved copy of it (two components)
+// and an isolated vertex, in a numbering scrambled as a subdivided mesh's is, and on a grid,
+// whose equal distances tie everywhere.
+TEST_CASE("farthest-point sampling in memory order gives the seeds and cells of the mesh's order") {
+  Mesh bunny;
+  read_mesh(test::bundled_mesh(), bunny);
+  const Mesh copy = test::transformed(bunny, 3, 1.3, Vec3(0, 4, 0));
+  Mesh two;
+  const int n = static_cast<int>(bunny.n_vertices());
+  std::vector<int> shuffled(2 * static_cast<std::size_t>(n));  // scrambled vertex ids
+  std::iota(shuffled.begin(), shuffled.end(), 0);
+  std::shuffle(shuffled.begin(), shuffled.end(), std::mt19937(11));
+  std::vector<Vec3> pts(shuffled.size());
+  for (auto v : bunny.vertices()) pts[static_cast<std::size_t>(shuffled[v.idx()])] = bunny.point(v);
+  for (auto v : copy.vertices()) pts[static_cast<std::size_t>(shuffled[v.idx() + n])] = copy.point(v);
+  for (const Vec3& p : pts) two.add_vertex(p);
+  for (const Mesh* m : std::initializer_list<const Mesh*>{&bunny, &copy})
+    for (auto f : m->faces()) {
+      std::vector<Mesh::VertexHandle> vs;
+      for (auto v : m->fv_range(f)) vs.push_back(Mesh::VertexHandle(shuffled[v.idx() + (m == &copy ? n : 0)]));
+      two.add_face(vs);
+    }
+  two.add_vertex(Vec3(0, 9, 0));
+  const Mesh grid = test::plane_grid(60);
+  for (const Mesh* mesh : std::initializer_list<const Mesh*>{&two, &grid}) {
+    const detail::VertexGraph g = detail::build_vertex_graph(*mesh, SegmentOptions{});
+    std::vector<int> on_face(g.n()), nodes;
+    for (int v = 0; v < g.n(); ++v) {
+      on_face[v] = g.isolated(v) ? -1 : 0;
+      if (!g.isolated(v)) nodes.push_back(v);
+    }
+    std::vector<int> comp_of(g.n(), -1), first_comp;  // the first component alone: a region
+    detail::connected_pieces(g, on_face, comp_of);
+    for (int v : nodes)
+      if (comp_of[v] == 0) first_comp.push_back(v);
+    std::vector<int> region_of(g.n(), -1);
+    for (int v : first_comp) region_of[v] = 0;
+    for (int parts : {1, 5, 120, 900}) {
+      for (int which = 0; which < 2; ++which) {
+        const std::vector<int>& vs = which == 0 ? nodes : first_comp;
+        const std::vector<int>& labels = which == 0 ? on_face : region_of;
+        std::vector<detail::SeedNode> a = detail::seed_nodes(labels), b = a;
+        const std::vector<int> sa = detail::farthest_point_seeds(g, g.length, vs, 0, parts, a, 1 << 30);
+        const std::vector<int> sb = detail::farthest_point_seeds(g, g.length, vs, 0, parts, b, 0);
+        INFO((mesh == &grid ? "grid" : "two bunnies") << ", " << parts << " parts, region " << which);
+        CHECK(sa == sb);
+        int differ = 0;
+        for (int v = 0; v < g.n(); ++v)
+          differ += a[v].dist != b[v].dist || a[v].nearest != b[v].nearest || a[v].region != b[v].region;
+        CHECK(differ == 0);
+      }
+    }
   }
 }
 

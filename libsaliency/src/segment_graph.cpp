@@ -1,13 +1,17 @@
 #include "segment_graph.h"
+#include "spatial.h"
 
 #include <meshsal/geometry.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <functional>
 #include <limits>
 #include <numeric>
 #include <queue>
+#include <stdexcept>
 #include <tuple>
 #include <utility>
 
@@ -105,14 +109,87 @@ RegionGraph region_graph(const VertexGraph& g, const std::vector<double>& edge_c
   return r;
 }
 
-std::vector<int> farthest_point_seeds(const RegionGraph& r, int count, std::vector<SeedNode>& node) {
+namespace {
+
+// A node on the front: its distance, and its id in the caller's numbering, which breaks ties
+// (towards the lower id) whatever order the sweep stores the nodes in.
+struct FrontEntry {
+  double dist;
+  int key, node;
+};
+
+// The front of a Dijkstra sweep: a radix heap (Ahuja et al. 1990), which needs what a sweep
+// guarantees, that no distance pushed is below the last one popped (the edge costs are >= 0).
+// The distances are compared as the bits of non-negative doubles (which order as unsigned
+// integers); bucket b > 0 holds the entries whose bits first differ from the last popped one's
+// at bit b - 1, bucket 0 those equal to it. pop() takes the entry of least (distance, key), the
+// order of a binary heap on that pair, at a few bucket moves an entry rather than a binary heap's
+// log₂(size) mispredicted comparisons a pop (the sweeps pop ~12 M entries at 951 K vertices).
+class MonotoneFront {
+ public:
+  bool empty() const { return size_ == 0; }
+  // a new sweep, from distance 0; the front must be empty
+  void restart() { last_ = 0; }
+  void push(const FrontEntry& e) {
+    const std::uint64_t b = bits(e.dist);
+    if (!(e.dist >= 0) || b < last_) throw std::logic_error("segment: a sweep's front went backwards");
+    bucket_[index(b)].push_back(e);
+    ++size_;
+  }
+  // the least entry by (distance, key); the front must not be empty
+  FrontEntry pop() {
+    if (bucket_[0].empty()) {
+      std::size_t i = 1;
+      while (bucket_[i].empty()) ++i;
+      std::vector<FrontEntry>& from = bucket_[i];
+      std::uint64_t least = bits(from[0].dist);
+      for (const FrontEntry& e : from) least = std::min(least, bits(e.dist));
+      last_ = least;
+      for (const FrontEntry& e : from) bucket_[index(bits(e.dist))].push_back(e);
+      from.clear();
+    }
+    std::vector<FrontEntry>& b0 = bucket_[0];  // every entry at the least distance
+    std::size_t k = 0;
+    for (std::size_t j = 1; j < b0.size(); ++j)
+      if (b0[j].key < b0[k].key) k = j;
+    const FrontEntry e = b0[k];
+    b0[k] = b0.back();
+    b0.pop_back();
+    --size_;
+    return e;
+  }
+
+ private:
+  static std::uint64_t bits(double d) {
+    d += 0.0;  // -0 as +0
+    std::uint64_t b;
+    std::memcpy(&b, &d, sizeof b);
+    return b;
+  }
+  std::size_t index(std::uint64_t b) const {
+    return b == last_ ? 0 : 64 - static_cast<std::size_t>(__builtin_clzll(b ^ last_));
+  }
+  std::vector<FrontEntry> bucket_[65];
+  std::uint64_t last_ = 0;
+  std::size_t size_ = 0;
+};
+
+// farthest_point_seeds on r, whose node j is node key[j] of the caller's numbering (pos is the
+// inverse; both null: the same numbering). Every choice between nodes is made as on the caller's
+// numbering, so the seeds and the partition are the same whatever order r stores its nodes in;
+// they come back in r's ids. state[j].region holds key[j] on return.
+std::vector<int> seeds_in_order(const RegionGraph& r, int count, std::vector<SeedNode>& node, const int* key,
+                                const int* pos) {
   constexpr double inf = std::numeric_limits<double>::infinity();
   const int m = r.size();
   node.assign(static_cast<std::size_t>(m), SeedNode{inf, -1, -1});
   std::vector<int> seeds;
   if (m == 0 || count <= 0) return seeds;
   count = std::min(count, m);
-  using Entry = std::pair<double, int>;  // distance, local id (ties: the lower vertex id)
+  // the tie key beside the distance, where relaxing an edge reads it anyway
+  for (int j = 0; j < m; ++j) node[j].region = key ? key[j] : j;
+  auto at = [&](int id) { return pos ? pos[id] : id; };  // the node of the caller's id
+  using Entry = FrontEntry;
 
   // The next seed is the farthest node of the cell with the largest such distance. Each cell
   // keeps the nodes its growth settled (pruned of those taken by later seeds) and its farthest
@@ -123,7 +200,7 @@ std::vector<int> farthest_point_seeds(const RegionGraph& r, int count, std::vect
   using CellEntry = std::tuple<double, int, int>;  // distance, cell, version
   std::priority_queue<CellEntry> cells;
   std::vector<int> dirty;
-  std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> front;
+  MonotoneFront front;  // by (distance, key)
   auto take = [&](int u, int index) {  // u's nearest seed becomes `index`
     const int old = node[u].nearest;
     if (index >= 0 && old != index) {
@@ -140,10 +217,12 @@ std::vector<int> farthest_point_seeds(const RegionGraph& r, int count, std::vect
     if (index >= 0 && node[s].nearest >= 0) dirty.push_back(node[s].nearest);  // s was its cell's farthest
     node[s].dist = 0;
     take(s, index);
-    front.emplace(0.0, s);
+    front.restart();
+    front.push(Entry{0.0, node[s].region, s});
     while (!front.empty()) {
-      const auto [d, v] = front.top();
-      front.pop();
+      const Entry top = front.pop();
+      const double d = top.dist;
+      const int v = top.node;
       if (d > node[v].dist) continue;
       if (index >= 0) members[index].push_back(v);
       for (int k = r.start[v]; k < r.start[v + 1]; ++k) {
@@ -154,7 +233,7 @@ std::vector<int> farthest_point_seeds(const RegionGraph& r, int count, std::vect
           if (old >= 0 && old != index && farthest_node[old] == u) dirty.push_back(old);
           node[u].dist = du;
           take(u, index);
-          front.emplace(du, u);
+          front.push(Entry{du, node[u].region, u});
         }
       }
     }
@@ -201,17 +280,19 @@ std::vector<int> farthest_point_seeds(const RegionGraph& r, int count, std::vect
 
   // the first seed: the node farthest from the lowest id, an extremity rather than an arbitrary
   // vertex (ties: the lowest id)
-  grow(0, -1);
-  int first = 0;
-  for (int v = 1; v < m; ++v)
+  grow(at(0), -1);
+  int first = at(0);
+  for (int id = 1; id < m; ++id) {
+    const int v = at(id);
     if (node[v].dist > node[first].dist && node[v].dist < inf) first = v;
+  }
   for (SeedNode& s : node) s.dist = inf, s.nearest = -1;
 
   add_seed(first);
   int unreached = 0;  // nodes not reached yet (another piece) come first, lowest id first
   while (static_cast<int>(seeds.size()) < count) {
-    while (unreached < m && node[unreached].dist < inf) ++unreached;
-    int next = unreached < m ? unreached : -1;
+    while (unreached < m && node[at(unreached)].dist < inf) ++unreached;
+    int next = unreached < m ? at(unreached) : -1;
     while (next < 0 && !cells.empty()) {
       const auto [d, c, ver] = cells.top();
       cells.pop();
@@ -223,12 +304,52 @@ std::vector<int> farthest_point_seeds(const RegionGraph& r, int count, std::vect
   return seeds;
 }
 
+}  // namespace
+
+std::vector<int> farthest_point_seeds(const RegionGraph& r, int count, std::vector<SeedNode>& node) {
+  return seeds_in_order(r, count, node, nullptr, nullptr);
+}
+
 std::vector<int> farthest_point_seeds(const VertexGraph& g, const std::vector<double>& edge_cost,
                                       const std::vector<int>& nodes, int region, int count,
-                                      std::vector<SeedNode>& node) {
+                                      std::vector<SeedNode>& node, int renumber_from) {
   if (nodes.empty() || count <= 0) return {};
   const RegionGraph r = region_graph(g, edge_cost, nodes, region, node);
   std::vector<SeedNode> state;
+  // A large region (a big mesh, or a big component of one) is swept in Morton order of its
+  // points, so that an edge's two ends sit close in memory (a subdivided mesh stores them a level
+  // apart, and the sweeps read every node about ln(count) times): the same seeds and partition.
+  if (r.size() >= renumber_from) {
+    const int m = r.size();
+    std::vector<int> order;
+    {
+      std::vector<Vec3> at(static_cast<std::size_t>(m));
+      for (int l = 0; l < m; ++l) at[l] = g.point[r.vertex[l]];
+      order = morton_order(at.data(), m);
+    }
+    std::vector<int> pos(static_cast<std::size_t>(m));
+    for (int j = 0; j < m; ++j) pos[order[j]] = j;
+    RegionGraph b;
+    b.own_start.assign(static_cast<std::size_t>(m) + 1, 0);
+    b.own_adj.resize(static_cast<std::size_t>(r.start[m]));
+    b.own_cost.resize(static_cast<std::size_t>(r.start[m]));
+    for (int j = 0; j < m; ++j) {
+      const int l = order[j];
+      int o = b.own_start[j];
+      for (int k = r.start[l]; k < r.start[l + 1]; ++k, ++o) b.own_adj[o] = pos[r.adj[k]], b.own_cost[o] = r.cost[k];
+      b.own_start[j + 1] = o;
+    }
+    b.start = b.own_start.data(), b.adj = b.own_adj.data(), b.cost = b.own_cost.data();
+    b.vertex.resize(static_cast<std::size_t>(m));  // not increasing: the ties go by `order`
+    for (int j = 0; j < m; ++j) b.vertex[j] = r.vertex[order[j]];
+    std::vector<int> seeds = seeds_in_order(b, count, state, order.data(), pos.data());
+    for (int j = 0; j < m; ++j) {  // the nodes' region entries are untouched: still `region`
+      SeedNode& out = node[b.vertex[j]];
+      out.dist = state[j].dist, out.nearest = state[j].nearest;
+    }
+    for (int& s : seeds) s = b.vertex[s];
+    return seeds;
+  }
   if (r.size() == g.n()) {  // the identity: sample in `node` itself (16 bytes a vertex less)
     state.swap(node);
     std::vector<int> seeds = farthest_point_seeds(r, count, state);

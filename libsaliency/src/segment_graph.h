@@ -72,16 +72,18 @@ RegionGraph region_graph(const VertexGraph& g, const std::vector<double>& edge_c
 /// Geodesic farthest-point sampling over a region graph. Returns min(count, size()) seeds (local
 /// ids), the first being the node farthest from local id 0 (ties: the lowest id). On return,
 /// state[l].dist is l's edge-path distance to the nearest seed and state[l].nearest that seed's
-/// index in the result: the geodesic Voronoi partition (state[l].region is not used).
+/// index in the result: the geodesic Voronoi partition (state[l].region is scratch: it holds l on return).
 std::vector<int> farthest_point_seeds(const RegionGraph& r, int count, std::vector<SeedNode>& state);
 
 /// The same over `nodes` (sorted vertex ids: every vertex with node[v].region == region; paths
 /// stay inside the region), in g's ids: returns the seeds' vertex ids, and for every node,
 /// node[v].dist and node[v].nearest as above. Only the nodes' entries are written, so calls on
 /// disjoint regions may run concurrently on one array.
+/// Regions of `renumber_from` nodes or more are swept in another order for memory locality
+/// (the result is the same; the parameter is there for the tests).
 std::vector<int> farthest_point_seeds(const VertexGraph& g, const std::vector<double>& edge_cost,
                                       const std::vector<int>& nodes, int region, int count,
-                                      std::vector<SeedNode>& node);
+                                      std::vector<SeedNode>& node, int renumber_from = 65536);
 
 /// label[i] = the column of the largest entry of row i of X·R (the first of equal ones), for X
 /// n × k and R k × k, both column-major, without storing X·R (the Yu–Shi discretisation's step).

@@ -4,6 +4,7 @@
 #include <meshsal/simplify.h>
 #include <meshsal/validate.h>
 
+#include "spatial.h"
 
 #include <OpenMesh/Core/Geometry/QuadricT.hh>
 
@@ -513,16 +514,6 @@ struct Reordered {
   std::vector<int> vold, fold;  // new handle -> input handle
 };
 
-inline std::uint64_t spread_bits(std::uint64_t x) {  // 21 bits to every third bit
-  x &= 0x1fffff;
-  x = (x | x << 32) & 0x1f00000000ffffULL;
-  x = (x | x << 16) & 0x1f0000ff0000ffULL;
-  x = (x | x << 8) & 0x100f00f00f00f00fULL;
-  x = (x | x << 4) & 0x10c30c30c30c30c3ULL;
-  x = (x | x << 2) & 0x1249249249249249ULL;
-  return x;
-}
-
 // Stable counting sort of 0..n-1 by key[i] in [0, k): the order (old indices) and its inverse.
 void order_by_key(const std::vector<int>& key, int k, std::vector<int>& old_of_new, std::vector<int>& new_of_old) {
   const std::size_t n = key.size();
@@ -543,30 +534,9 @@ Reordered reordered(const Mesh& in) {
   const int nv = static_cast<int>(in.n_vertices()), ne = static_cast<int>(in.n_edges()),
             nf = static_cast<int>(in.n_faces());
   // vertices: Morton order (ties by input index)
-  Vec3 lo(0.0), hi(0.0);
-  bool first = true;
-  for (int i = 0; i < nv; ++i) {
-    const Vec3& p = in.point(Mesh::VertexHandle(i));
-    if (!(std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]))) continue;
-    if (first) lo = hi = p, first = false;
-    lo.minimize(p), hi.maximize(p);
-  }
-  std::vector<std::pair<std::uint64_t, int>> code(nv);
-  for (int i = 0; i < nv; ++i) {
-    const Vec3& p = in.point(Mesh::VertexHandle(i));
-    std::uint64_t c = 0;
-    for (int k = 0; k < 3; ++k) {
-      const double t = hi[k] > lo[k] ? (p[k] - lo[k]) / (hi[k] - lo[k]) * 2097151.0 : 0.0;
-      const std::uint64_t q = t >= 0.0 ? (t <= 2097151.0 ? static_cast<std::uint64_t>(t) : 2097151u) : 0u;
-      c |= spread_bits(q) << k;
-    }
-    code[i] = {c, i};
-  }
-  std::sort(code.begin(), code.end());
-  r.vold.resize(nv);
+  r.vold = detail::morton_order(in.points(), nv);
   r.vnew.resize(nv);
-  for (int j = 0; j < nv; ++j) r.vold[j] = code[j].second, r.vnew[code[j].second] = j;
-  std::vector<std::pair<std::uint64_t, int>>().swap(code);
+  for (int j = 0; j < nv; ++j) r.vnew[r.vold[j]] = j;
   // edges and faces: by their first vertex in the new order (ties in input order)
   std::vector<int> key(ne), eold, enew;
   std::vector<int>& fold = r.fold;

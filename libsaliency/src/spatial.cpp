@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
+#include <utility>
 
 namespace meshsal {
 namespace detail {
@@ -128,6 +130,43 @@ double point_triangle_distance2(const Vec3& p, const Vec3& a, const Vec3& b, con
   }
   const double v = vb / denom, w = vc / denom;
   return (p - (a + ab * v + ac * w)).sqrnorm();
+}
+
+namespace {
+std::uint64_t spread_bits(std::uint64_t x) {  // 21 bits to every third bit
+  x &= 0x1fffff;
+  x = (x | x << 32) & 0x1f00000000ffffULL;
+  x = (x | x << 16) & 0x1f0000ff0000ffULL;
+  x = (x | x << 8) & 0x100f00f00f00f00fULL;
+  x = (x | x << 4) & 0x10c30c30c30c30c3ULL;
+  x = (x | x << 2) & 0x1249249249249249ULL;
+  return x;
+}
+}  // namespace
+
+std::vector<int> morton_order(const Vec3* points, int n) {
+  Vec3 lo(0.0), hi(0.0);
+  bool first = true;
+  for (int i = 0; i < n; ++i) {
+    const Vec3& p = points[i];
+    if (!(std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]))) continue;
+    if (first) lo = hi = p, first = false;
+    lo.minimize(p), hi.maximize(p);
+  }
+  std::vector<std::pair<std::uint64_t, int>> code(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    std::uint64_t c = 0;
+    for (int k = 0; k < 3; ++k) {
+      const double t = hi[k] > lo[k] ? (points[i][k] - lo[k]) / (hi[k] - lo[k]) * 2097151.0 : 0.0;
+      const std::uint64_t q = t >= 0.0 ? (t <= 2097151.0 ? static_cast<std::uint64_t>(t) : 2097151u) : 0u;
+      c |= spread_bits(q) << k;
+    }
+    code[static_cast<std::size_t>(i)] = {c, i};
+  }
+  std::sort(code.begin(), code.end());
+  std::vector<int> order(static_cast<std::size_t>(n));
+  for (int j = 0; j < n; ++j) order[static_cast<std::size_t>(j)] = code[static_cast<std::size_t>(j)].second;
+  return order;
 }
 
 }  // namespace detail
