@@ -9,6 +9,7 @@
 #include <meshsal/error.h>
 #include <meshsal/fusion.h>
 #include <meshsal/geometry.h>
+#include <meshsal/io.h>
 #include <meshsal/prior.h>
 #include <meshsal/properties.h>
 #include <meshsal/saliency.h>
@@ -495,6 +496,46 @@ TEST_CASE("protrusion: the vertices asked only, fewer points nearly the same, th
   CHECK(pi.back() == 0.0);
   REQUIRE(pi.size() == n + 1);
   CHECK(max_abs_difference(std::vector<double>(pi.begin(), pi.end() - 1), all) == 0.0);
+}
+
+TEST_CASE("protrusion: its definition summed over every pair of vertices, at three radii") {
+  // the grid of cells and the four-at-a-time sums must find the same neighbours as a plain
+  // double loop (runs of any length, vertices on cell borders); only the sums' order differs
+  Mesh m;
+  read_mesh(bundled_mesh(), m);
+  const std::size_t n = m.n_vertices();
+  const std::vector<char> active = in_face(m);
+  const std::vector<Vec3> normal = vertex_normals(m);
+  std::vector<double> area(n, 0.0);
+  for (auto f : m.faces())
+    for (auto v : m.fv_range(f)) area[static_cast<std::size_t>(v.idx())] += face_area_normal(m, f).norm() / 6.0;
+  const double sign = orientation_sign(m);
+  for (double fraction : {0.015, 0.06, 0.2}) {
+    const double r = fraction * mesh_scale(m);
+    const std::vector<double> p = protrusion(m, r, nullptr, 0);
+    double worst = 0, largest = 0;
+    std::size_t nonzero = 0;
+    for (std::size_t i = 0; i < n; i += 3) {
+      double expected = 0;
+      if (active[i] && normal[i].sqrnorm() > 0) {
+        const Vec3 pi = m.point(Mesh::VertexHandle(static_cast<int>(i)));
+        double a = 0;
+        Vec3 c(0, 0, 0);
+        for (std::size_t j = 0; j < n; ++j) {
+          const Vec3 d = m.point(Mesh::VertexHandle(static_cast<int>(j))) - pi;
+          if (!active[j] || !(area[j] > 0) || d.sqrnorm() > r * r || OpenMesh::dot(normal[j], normal[i]) <= 0) continue;
+          a += area[j], c += area[j] * d;
+        }
+        if (a > 0) expected = -sign * OpenMesh::dot(normal[i], c) / (a * r);
+      }
+      worst = std::max(worst, std::abs(p[i] - expected));
+      largest = std::max(largest, std::abs(expected));
+      nonzero += expected != 0;
+    }
+    CHECK(nonzero > n / 4);
+    CHECK(largest > 0.05);
+    CHECK(worst < 1e-12);
+  }
 }
 
 TEST_CASE("training: a cue's own ridge shrinks its weight only") {

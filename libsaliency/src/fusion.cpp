@@ -20,6 +20,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <limits>
 #include <sstream>
@@ -388,6 +389,49 @@ struct SurfaceSamples {
   double sign = 1.0;
 };
 
+// The protrusion's sums over one run [k, end) of the sorted points (structure of arrays: points
+// px, py, pz, normals nx, ny, nz, areas ar): for each point j with |p_j − p|² <= r2 and
+// n_j · nrm > 0, in run order, sum += a_j and m += a_j (p_j − p). Four points are tested at a time
+// and the failing ones add an exact +0.0 (their terms masked to zero bits); the adds stay one
+// after another in run order, each product and sum the scalar one (|d|² = (dx² + dy²) + dz², as
+// OpenMesh's sqrnorm; no fused multiply-add in either clone), so the bits are the scalar loop's.
+struct PackedPoints {
+  std::vector<double> px, py, pz, nx, ny, nz, ar;
+};
+
+MESHSAL_AVX2_CLONES
+void protrusion_run(const PackedPoints& q, std::size_t k, std::size_t end, const double* p, const double* nrm,
+                    double r2, double* sum /* a, m0, m1, m2 */) {
+  using detail::Double4;
+  double a = sum[0], m0 = sum[1], m1 = sum[2], m2 = sum[3];
+  const Double4 p0 = {p[0], p[0], p[0], p[0]}, p1 = {p[1], p[1], p[1], p[1]}, p2 = {p[2], p[2], p[2], p[2]};
+  const Double4 n0 = {nrm[0], nrm[0], nrm[0], nrm[0]}, n1 = {nrm[1], nrm[1], nrm[1], nrm[1]},
+                n2 = {nrm[2], nrm[2], nrm[2], nrm[2]}, rr = {r2, r2, r2, r2}, zero = {0, 0, 0, 0};
+  for (; k + 4 <= end; k += 4) {
+    Double4 x, y, z, u, v, s, w;  // loaded with memcpy (never a Double4 by value through a call)
+    std::memcpy(&x, q.px.data() + k, sizeof x), std::memcpy(&y, q.py.data() + k, sizeof y),
+        std::memcpy(&z, q.pz.data() + k, sizeof z), std::memcpy(&u, q.nx.data() + k, sizeof u),
+        std::memcpy(&v, q.ny.data() + k, sizeof v), std::memcpy(&s, q.nz.data() + k, sizeof s),
+        std::memcpy(&w, q.ar.data() + k, sizeof w);
+    const Double4 dx = x - p0, dy = y - p1, dz = z - p2;
+    const Double4 d2 = (dx * dx + dy * dy) + dz * dz;
+    const Double4 t = (u * n0 + v * n1) + s * n2;
+    typedef long Mask __attribute__((vector_size(32)));  // what comparing two Double4 gives
+    const Mask pass = ~((d2 > rr) | (t <= zero));  // !(d² > r²) && !(n·n_j <= 0), as the scalar test
+    // (a vector cast reinterprets the bits): the failing lanes' terms become +0.0
+    const Double4 wa = (Double4)((Mask)w & pass), wx = (Double4)((Mask)(w * dx) & pass),
+                  wy = (Double4)((Mask)(w * dy) & pass), wz = (Double4)((Mask)(w * dz) & pass);
+    for (int l = 0; l < 4; ++l) a += wa[l], m0 += wx[l], m1 += wy[l], m2 += wz[l];
+  }
+  for (; k < end; ++k) {
+    const double dx = q.px[k] - p[0], dy = q.py[k] - p[1], dz = q.pz[k] - p[2];
+    if ((dx * dx + dy * dy) + dz * dz > r2 || (q.nx[k] * nrm[0] + q.ny[k] * nrm[1]) + q.nz[k] * nrm[2] <= 0) continue;
+    const double w = q.ar[k];
+    a += w, m0 += w * dx, m1 += w * dy, m2 += w * dz;
+  }
+  sum[0] = a, sum[1] = m0, sum[2] = m1, sum[3] = m2;
+}
+
 SurfaceSamples surface_samples(const Mesh& mesh) {
   return {in_face(mesh), vertex_normals(mesh), corner_areas(mesh), orientation_sign(mesh)};
 }
@@ -429,7 +473,15 @@ std::vector<double> protrusion_of(const Mesh& mesh, const SurfaceSamples& g, dou
   }
   std::sort(sorted.begin(), sorted.end());
   std::vector<std::int64_t> keys(sorted.size());
-  for (std::size_t k = 0; k < sorted.size(); ++k) keys[k] = sorted[k].first;
+  PackedPoints q;  // the points' data in the sorted order
+  for (std::vector<double>* v : {&q.px, &q.py, &q.pz, &q.nx, &q.ny, &q.nz, &q.ar}) v->resize(sorted.size());
+  for (std::size_t k = 0; k < sorted.size(); ++k) {
+    keys[k] = sorted[k].first;
+    const auto j = static_cast<std::size_t>(sorted[k].second);
+    const Vec3& pj = mesh.point(Mesh::VertexHandle(sorted[k].second));
+    q.px[k] = pj[0], q.py[k] = pj[1], q.pz[k] = pj[2];
+    q.nx[k] = normal[j][0], q.ny[k] = normal[j][1], q.nz[k] = normal[j][2], q.ar[k] = area[j];
+  }
   const double r2 = radius * radius, sign = g.sign;
   // with a point stride, and every vertex asked: the value at the points only, each other vertex
   // taking its nearest point's along the edges (a few edges away, against a radius of many)
@@ -451,25 +503,20 @@ std::vector<double> protrusion_of(const Mesh& mesh, const SurfaceSamples& g, dou
     const Vec3& p = mesh.point(Mesh::VertexHandle(static_cast<int>(i)));
     const Vec3& nrm = normal[i];
     const std::int64_t cx = cell(p, 0), cy = cell(p, 1), cz = cell(p, 2);
-    double a = 0;
-    Vec3 m(0, 0, 0);  // Σ a_j (p_j − p)
+    double sum[4] = {0, 0, 0, 0};  // Σ a_j, then Σ a_j (p_j − p)
     for (std::int64_t x = cx - 1; x <= cx + 1; ++x)
       for (std::int64_t y = cy - 1; y <= cy + 1; ++y) {
         if (x < 0 || y < 0 || x >= kCells || y >= kCells) continue;
         const std::int64_t z0 = std::max<std::int64_t>(cz - 1, 0), z1 = std::min<std::int64_t>(cz + 1, kCells - 1);
         if (z0 > z1) continue;
         // the three cells (x, y, z0..z1) are contiguous in key order
-        auto b = std::lower_bound(keys.begin(), keys.end(), key(x, y, z0));
+        const auto b = std::lower_bound(keys.begin(), keys.end(), key(x, y, z0));
         const auto e = std::upper_bound(b, keys.end(), key(x, y, z1));
-        for (; b != e; ++b) {
-          const int j = sorted[static_cast<std::size_t>(b - keys.begin())].second;
-          const Vec3 d = mesh.point(Mesh::VertexHandle(j)) - p;
-          if (d.sqrnorm() > r2 || OpenMesh::dot(normal[static_cast<std::size_t>(j)], nrm) <= 0) continue;
-          const double aj = area[static_cast<std::size_t>(j)];
-          a += aj, m += aj * d;
-        }
+        protrusion_run(q, static_cast<std::size_t>(b - keys.begin()), static_cast<std::size_t>(e - keys.begin()),
+                       p.data(), nrm.data(), r2, sum);
       }
-    if (a > 0) out[i] = -sign * OpenMesh::dot(nrm, m) / (a * radius);
+    const double a = sum[0];
+    if (a > 0) out[i] = -sign * OpenMesh::dot(nrm, Vec3(sum[1], sum[2], sum[3])) / (a * radius);
   }
   if (!from.empty())
     for (std::size_t i = 0; i < nv; ++i)
