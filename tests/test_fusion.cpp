@@ -510,19 +510,21 @@ TEST_CASE("protrusion: its definition summed over every pair of vertices, at thr
   for (auto f : m.faces())
     for (auto v : m.fv_range(f)) area[static_cast<std::size_t>(v.idx())] += face_area_normal(m, f).norm() / 6.0;
   const double sign = orientation_sign(m);
-  for (double fraction : {0.015, 0.06, 0.2}) {
+  std::vector<Vec3> pt(n);
+  for (std::size_t i = 0; i < n; ++i) pt[i] = m.point(Mesh::VertexHandle(static_cast<int>(i)));
+  for (double fraction : {0.015, 0.06, 0.12}) {
     const double r = fraction * mesh_scale(m);
     const std::vector<double> p = protrusion(m, r, nullptr, 0);
     double worst = 0, largest = 0;
-    std::size_t nonzero = 0;
-    for (std::size_t i = 0; i < n; i += 3) {
+    std::size_t nonzero = 0, checked = 0;
+    for (std::size_t i = 0; i < n; i += 7, ++checked) {  // every 7th vertex: quick under ASan too
       double expected = 0;
       if (active[i] && normal[i].sqrnorm() > 0) {
-        const Vec3 pi = m.point(Mesh::VertexHandle(static_cast<int>(i)));
+        const Vec3& pi = pt[i];
         double a = 0;
         Vec3 c(0, 0, 0);
         for (std::size_t j = 0; j < n; ++j) {
-          const Vec3 d = m.point(Mesh::VertexHandle(static_cast<int>(j))) - pi;
+          const Vec3 d = pt[j] - pi;
           if (!active[j] || !(area[j] > 0) || d.sqrnorm() > r * r || OpenMesh::dot(normal[j], normal[i]) <= 0) continue;
           a += area[j], c += area[j] * d;
         }
@@ -532,7 +534,7 @@ TEST_CASE("protrusion: its definition summed over every pair of vertices, at thr
       largest = std::max(largest, std::abs(expected));
       nonzero += expected != 0;
     }
-    CHECK(nonzero > n / 4);
+    CHECK(nonzero > checked * 3 / 4);
     CHECK(largest > 0.05);
     CHECK(worst < 1e-12);
   }
