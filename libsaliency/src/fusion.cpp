@@ -466,21 +466,23 @@ std::vector<double> protrusion_of(const Mesh& mesh, const SurfaceSamples& g, dou
     return static_cast<std::int64_t>(std::floor((p[axis] - lo[axis]) / h));
   };
   auto key = [&](std::int64_t x, std::int64_t y, std::int64_t z) { return (x * kCells + y) * kCells + z; };
-  std::vector<std::pair<std::int64_t, int>> sorted(pts.size());
-  for (std::size_t k = 0; k < pts.size(); ++k) {
-    const Vec3& p = mesh.point(Mesh::VertexHandle(pts[k]));
-    sorted[k] = {key(cell(p, 0), cell(p, 1), cell(p, 2)), pts[k]};
-  }
-  std::sort(sorted.begin(), sorted.end());
-  std::vector<std::int64_t> keys(sorted.size());
+  std::vector<std::int64_t> keys(pts.size());
   PackedPoints q;  // the points' data in the sorted order
-  for (std::vector<double>* v : {&q.px, &q.py, &q.pz, &q.nx, &q.ny, &q.nz, &q.ar}) v->resize(sorted.size());
-  for (std::size_t k = 0; k < sorted.size(); ++k) {
-    keys[k] = sorted[k].first;
-    const auto j = static_cast<std::size_t>(sorted[k].second);
-    const Vec3& pj = mesh.point(Mesh::VertexHandle(sorted[k].second));
-    q.px[k] = pj[0], q.py[k] = pj[1], q.pz[k] = pj[2];
-    q.nx[k] = normal[j][0], q.ny[k] = normal[j][1], q.nz[k] = normal[j][2], q.ar[k] = area[j];
+  {
+    std::vector<std::pair<std::int64_t, int>> sorted(pts.size());
+    for (std::size_t k = 0; k < pts.size(); ++k) {
+      const Vec3& p = mesh.point(Mesh::VertexHandle(pts[k]));
+      sorted[k] = {key(cell(p, 0), cell(p, 1), cell(p, 2)), pts[k]};
+    }
+    std::sort(sorted.begin(), sorted.end());
+    for (std::vector<double>* v : {&q.px, &q.py, &q.pz, &q.nx, &q.ny, &q.nz, &q.ar}) v->resize(sorted.size());
+    for (std::size_t k = 0; k < sorted.size(); ++k) {
+      keys[k] = sorted[k].first;
+      const auto j = static_cast<std::size_t>(sorted[k].second);
+      const Vec3& pj = mesh.point(Mesh::VertexHandle(sorted[k].second));
+      q.px[k] = pj[0], q.py[k] = pj[1], q.pz[k] = pj[2];
+      q.nx[k] = normal[j][0], q.ny[k] = normal[j][1], q.nz[k] = normal[j][2], q.ar[k] = area[j];
+    }
   }
   const double r2 = radius * radius, sign = g.sign;
   // with a point stride, and every vertex asked: the value at the points only, each other vertex

@@ -126,8 +126,8 @@ void TriangleBVH::for_each_within(const Vec3& q, double radius, F&& f) const {
 }
 
 /// The indices 0..n-1 of `points` sorted by the Morton code of their position (21 bits an axis
-/// over the bounding box of the finite points; a coordinate that is not finite counts as the
-/// box's low side; ties by index): new index -> old. Points close in space get close indices, so
+/// over the bounding box of the finite points; a NaN or −∞ coordinate counts as the box's low
+/// side, +∞ as its high side; ties by index): new index -> old. Points close in space get close indices, so
 /// that a sweep over a neighbourhood reads compact ranges of memory.
 std::vector<int> morton_order(const Vec3* points, int n);
 
