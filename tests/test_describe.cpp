@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <limits>
 #include <map>
 
 using namespace meshsal;
@@ -238,6 +239,93 @@ TEST_CASE("isolated vertices, zero-area faces and boundaries give finite descrip
   for (int k = 0; k < n; ++k) CHECK(d[far.idx() * n + k] == Approx(std::abs(constant[k])).margin(1e-6));
   // an isolated vertex on the surface takes the surface's normal and sees it flat
   CHECK(d[on.idx() * n] < 1e-5f);
+}
+
+namespace {
+// Vertex v's descriptor from the definition in describe.h, in double: the frame (the normalised
+// sum of the incident faces' unnormalised normals; the x axis along the tangential part of the
+// edge to the lowest-indexed neighbour), each disk cell's height the nearest crossing (smallest
+// |t|, of two equally near the one above) of the line through its centre with a triangle that has
+// a corner within R (the mesh must have no edge longer than R), no_hit_height where none is.
+std::vector<double> reference_descriptor(const Mesh& m, Mesh::VertexHandle v, const DescribeOptions& opt,
+                                         const ZernikeBasis& basis) {
+  const double R = opt.absolute_radius;
+  const Vec3 c = m.point(v);
+  Vec3 n(0, 0, 0);
+  for (auto f : m.vf_range(v)) {
+    std::vector<Vec3> p;
+    for (auto u : m.fv_range(f)) p.push_back(m.point(u));
+    n += OpenMesh::cross(p[1] - p[0], p[2] - p[0]);
+  }
+  n.normalize();
+  int lowest = -1;
+  for (auto u : m.vv_range(v))
+    if (lowest < 0 || u.idx() < lowest) lowest = u.idx();
+  Vec3 xa = m.point(Mesh::VertexHandle(lowest)) - c;
+  xa = (xa - OpenMesh::dot(xa, n) * n).normalized();
+  const Vec3 ya = OpenMesh::cross(n, xa);
+  std::vector<double> h(static_cast<std::size_t>(basis.n_cells()), opt.no_hit_height);
+  std::vector<double> best(h.size(), std::numeric_limits<double>::infinity());
+  for (auto f : m.faces()) {
+    double u[3], w[3], t[3];
+    bool near = false;
+    int k = 0;
+    for (auto x : m.fv_range(f)) {
+      const Vec3 d = m.point(x) - c;
+      near = near || d.norm() <= R;
+      u[k] = OpenMesh::dot(d, xa) / R, w[k] = OpenMesh::dot(d, ya) / R, t[k] = OpenMesh::dot(d, n) / R;
+      ++k;
+    }
+    if (!near) continue;
+    const double area2 = (u[1] - u[0]) * (w[2] - w[0]) - (u[2] - u[0]) * (w[1] - w[0]);
+    for (int cell = 0; cell < basis.n_cells(); ++cell) {
+      const double qx = basis.cell_x[cell], qy = basis.cell_y[cell];
+      const double b0 = ((u[1] - qx) * (w[2] - qy) - (u[2] - qx) * (w[1] - qy)) / area2;
+      const double b1 = ((u[2] - qx) * (w[0] - qy) - (u[0] - qx) * (w[2] - qy)) / area2;
+      const double b2 = 1 - b0 - b1;
+      if (std::min({b0, b1, b2}) < -1e-6) continue;
+      const double th = b0 * t[0] + b1 * t[1] + b2 * t[2];
+      const auto ci = static_cast<std::size_t>(cell);
+      if (std::abs(th) < best[ci] || (std::abs(th) == best[ci] && th > h[ci])) best[ci] = std::abs(th), h[ci] = th;
+    }
+  }
+  std::vector<double> d;
+  for (const auto& z : basis.moments(h)) d.push_back(std::abs(z));
+  return d;
+}
+}  // namespace
+
+TEST_CASE("the heights are the nearest crossings along the cells' lines, whatever the faces' size in cells") {
+  // A wavy height field over the unit square at R = 0.15 (cells 0.019 across), tessellated from
+  // 10 x 10 (faces about five cells across) to 160 x 160 (a third of a cell): the describe stage
+  // sorts the faces by the cells they span and tests each kind its own way (one cell, up to 2 x 2,
+  // 3 x 3, 4 x 4, wider); every kind must give the definition's heights.
+  DescribeOptions opt;
+  opt.absolute_radius = 0.15;
+  const ZernikeBasis basis = zernike_basis(opt.grid, opt.order);
+  const int nm = zernike_count(opt.order);
+  for (int n : {10, 14, 20, 30, 60, 160}) {
+    Mesh m = plane_grid(n);
+    for (auto v : m.vertices()) {
+      Vec3 p = m.point(v);
+      p[2] = 0.05 * std::sin(5 * p[0] + 1) * std::cos(4 * p[1]);
+      m.set_point(v, p);
+    }
+    const auto d = zernike_descriptors(m, opt);
+    int checked = 0;
+    double worst = 0;
+    for (auto v : m.vertices()) {
+      const Vec3 p = m.point(v);
+      if (std::max(std::abs(p[0] - 0.5), std::abs(p[1] - 0.5)) > 0.12 || v.idx() % 3 != 0) continue;
+      const auto ref = reference_descriptor(m, v, opt, basis);
+      for (int k = 0; k < nm; ++k)
+        worst = std::max(worst, std::abs(ref[static_cast<std::size_t>(k)] - d[static_cast<std::size_t>(v.idx() * nm + k)]));
+      ++checked;
+    }
+    INFO("grid " << n << ": " << checked << " vertices, largest difference " << worst);
+    CHECK(checked >= 3);
+    CHECK(worst < 1e-4);
+  }
 }
 
 TEST_CASE("large triangles are seen although none of their vertices is within r") {

@@ -200,6 +200,15 @@ void select_faces(std::size_t nf, const int* __restrict i0, const int* __restric
   for (std::size_t f = 0; f < nf; ++f) flag[f] = face_covers(code[i0[f]], code[i1[f]], code[i2[f]]);
 }
 
+// The faces' corners' cells, from their codes: columns i0..i1 and rows j0..j1 hold the cells
+// whose centre lies in the face's projected bounding box (the ranges are empty for no cell).
+inline void face_box(std::uint32_t c0, std::uint32_t c1, std::uint32_t c2, int& i0, int& i1, int& j0, int& j1) {
+  i0 = std::min(std::min(corner_lo(c0, 0), corner_lo(c1, 0)), corner_lo(c2, 0));
+  i1 = std::max(std::max(corner_hi(c0, 0), corner_hi(c1, 0)), corner_hi(c2, 0));
+  j0 = std::min(std::min(corner_lo(c0, 9), corner_lo(c1, 9)), corner_lo(c2, 9));
+  j1 = std::max(std::max(corner_hi(c0, 9), corner_hi(c1, 9)), corner_hi(c2, 9));
+}
+
 // The covering small faces cov[0..n) (corner ids in structure-of-arrays form, codes, projections
 // and heights from project_vertices): multi[k] = 1 when face cov[k] covers more than one cell
 // centre (the caller rasterises those); otherwise, when its one cell is in the disk and the cell's
@@ -216,11 +225,8 @@ void test_one_cell_faces(std::size_t n, const int* __restrict cov, const int* __
 #pragma omp simd
   for (std::size_t k = 0; k < n; ++k) {
     const int f = cov[k], a = v0[f], b = v1[f], c = v2[f];
-    const std::uint32_t c0 = code[a], c1 = code[b], c2 = code[c];
-    const int i0 = std::min(std::min(corner_lo(c0, 0), corner_lo(c1, 0)), corner_lo(c2, 0));
-    const int i1 = std::max(std::max(corner_hi(c0, 0), corner_hi(c1, 0)), corner_hi(c2, 0));
-    const int j0 = std::min(std::min(corner_lo(c0, 9), corner_lo(c1, 9)), corner_lo(c2, 9));
-    const int j1 = std::max(std::max(corner_hi(c0, 9), corner_hi(c1, 9)), corner_hi(c2, 9));
+    int i0, i1, j0, j1;
+    face_box(code[a], code[b], code[c], i0, i1, j0, j1);
     const std::uint32_t one = (i0 == i1 ? 1u : 0u) & (j0 == j1 ? 1u : 0u);
     const int cn = cell_lut[j0 * (G + 1) + i0];  // -1: not a disk cell (row and column G: none)
     const float x0 = pu[a], x1 = pu[b], x2 = pu[c], y0 = pv[a], y1 = pv[b], y2 = pv[c];
@@ -235,6 +241,123 @@ void test_one_cell_faces(std::size_t n, const int* __restrict cov, const int* __
                               (w1 < -tol ? 0u : 1u) & (w2 < -tol ? 0u : 1u);
     cell[k] = (one & hit) != 0 && cn >= 0 ? cn : nc;
     multi[k] = one ^ 1u;
+  }
+}
+
+// span[k]: how many columns or rows (the more) the cells of face list[k] span (arrays as for
+// test_one_cell_faces).
+MESHSAL_WIDE_CLONES
+void face_spans(std::size_t n, const int* __restrict list, const int* __restrict v0, const int* __restrict v1,
+                const int* __restrict v2, const std::uint32_t* __restrict code, std::uint32_t* __restrict span) {
+#pragma omp simd
+  for (std::size_t k = 0; k < n; ++k) {
+    const int f = list[k];
+    int i0, i1, j0, j1;
+    face_box(code[v0[f]], code[v1[f]], code[v2[f]], i0, i1, j0, j1);
+    span[k] = static_cast<std::uint32_t>(std::max(i1 - i0, j1 - j0) + 1);
+  }
+}
+
+// The faces list[0..n) (small faces whose cells span at most N columns and N rows; arrays as for
+// test_one_cell_faces): slot s = dj N + di of face k, cell[s n + k] and t[s n + k], is the cell
+// at row j0 + dj and column ilo + di (ilo: the row's first column in both the box and the disk)
+// and the height there; cell nc when that cell is outside the box or the disk, when the face is
+// seen edge-on, or when the cell's line misses it. The arithmetic of Workspace::rasterise:
+// barycentric coordinates at the row's first cell, then stepped along it by additions. Rows beyond
+// G - 1 read the tables' empty sentinel row G.
+template <int N>
+__attribute__((always_inline)) inline void test_small_faces_n(
+    std::size_t n, const int* __restrict list, const int* __restrict v0, const int* __restrict v1,
+    const int* __restrict v2, const std::uint32_t* __restrict code, const float* __restrict pu,
+    const float* __restrict pv, const float* __restrict ph, const int* __restrict row_first,
+    const int* __restrict row_last, const int* __restrict row_cell, int G, int nc, float tol,
+    int* __restrict cell, float* __restrict t) {
+#pragma omp simd
+  for (std::size_t k = 0; k < n; ++k) {
+    const int f = list[k], a = v0[f], b = v1[f], c = v2[f];
+    int i0, i1, j0, j1;
+    face_box(code[a], code[b], code[c], i0, i1, j0, j1);
+    const std::uint32_t fits = (i1 - i0 < N ? 1u : 0u) & (j1 - j0 < N ? 1u : 0u);
+    const float x0 = pu[a], x1 = pu[b], x2 = pu[c], y0 = pv[a], y1 = pv[b], y2 = pv[c];
+    const float h0 = ph[a], h1 = ph[b], h2 = ph[c];
+    const float area2 = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0);
+    const std::uint32_t ok = fits & (std::abs(area2) > 1e-10f ? 1u : 0u);
+    const float inv_area2 = 1.0f / area2;
+    const float dw0 = (y1 - y2) * inv_area2, dw1 = (y2 - y0) * inv_area2;
+#pragma GCC unroll 4
+    for (int dj = 0; dj < N; ++dj) {
+      const int j = j0 + dj, jt = j < G ? j : G;
+      const int ilo = std::max(i0, row_first[jt]), ihi = std::min(i1, row_last[jt]);
+      const std::uint32_t row = ok & (j <= j1 ? 1u : 0u);
+      const float qy = static_cast<float>(j), qx = static_cast<float>(ilo);
+      float w0 = ((x1 - qx) * (y2 - qy) - (x2 - qx) * (y1 - qy)) * inv_area2;
+      float w1 = ((x2 - qx) * (y0 - qy) - (x0 - qx) * (y2 - qy)) * inv_area2;
+      const int first = row_cell[jt] + (ilo - row_first[jt]);
+#pragma GCC unroll 4
+      for (int di = 0; di < N; ++di) {
+        const float w2 = 1.0f - w0 - w1;
+        const std::uint32_t hit = row & (ilo + di <= ihi ? 1u : 0u) & (w0 < -tol ? 0u : 1u) &
+                                  (w1 < -tol ? 0u : 1u) & (w2 < -tol ? 0u : 1u);
+        const std::size_t at = static_cast<std::size_t>(dj * N + di) * n + k;
+        t[at] = w0 * h0 + w1 * h1 + w2 * h2;
+        cell[at] = hit != 0 ? first + di : nc;
+        w0 = w0 + dw0, w1 = w1 + dw1;
+      }
+    }
+  }
+}
+
+#define MESHSAL_SMALL_FACES(NAME, N)                                                                             \
+  MESHSAL_WIDE_CLONES                                                                                           \
+  void NAME(std::size_t n, const int* __restrict list, const int* __restrict v0, const int* __restrict v1,     \
+            const int* __restrict v2, const std::uint32_t* __restrict code, const float* __restrict pu,        \
+            const float* __restrict pv, const float* __restrict ph, const int* __restrict row_first,           \
+            const int* __restrict row_last, const int* __restrict row_cell, int G, int nc, float tol,          \
+            int* __restrict cell, float* __restrict t) {                                                        \
+    test_small_faces_n<N>(n, list, v0, v1, v2, code, pu, pv, ph, row_first, row_last, row_cell, G, nc, tol,    \
+                          cell, t);                                                                             \
+  }
+MESHSAL_SMALL_FACES(test_faces_2x2, 2)
+MESHSAL_SMALL_FACES(test_faces_3x3, 3)
+MESHSAL_SMALL_FACES(test_faces_4x4, 4)
+#undef MESHSAL_SMALL_FACES
+
+// One face's cells in rows jb .. min(jb + 7, j1), a lane a row (the face's cells span columns
+// i0..i1 and rows up to j1; x, y its corners' projections, inv_area2 and dw0, dw1 as in
+// Workspace::rasterise): slot di * 8 + r of cell and t is the cell of row jb + r at column ilo + di
+// (ilo: the row's first column in both the box and the disk) and its height when the cell's line
+// meets the face, cell nc when not, for di < i1 - i0 + 1. The arithmetic of rasterise: barycentric
+// coordinates at the row's first cell, then stepped by an addition a column.
+MESHSAL_WIDE_CLONES
+void face_rows(int i0, int i1, int jb, int j1, const int* __restrict row_first, const int* __restrict row_last,
+               const int* __restrict row_cell, int G, float x0, float x1, float x2, float y0, float y1, float y2,
+               float inv_area2, float dw0, float dw1, float h0, float h1, float h2, float tol, int nc,
+               int* __restrict cell, float* __restrict t) {
+  constexpr int L = 8;
+  alignas(32) int count[L], first[L];
+  alignas(32) float w0[L], w1[L];
+#pragma omp simd
+  for (int r = 0; r < L; ++r) {
+    const int j = jb + r, jt = j < G ? j : G;  // row G: the tables' empty sentinel
+    const int ilo = std::max(i0, row_first[jt]), ihi = std::min(i1, row_last[jt]);
+    const float qy = static_cast<float>(j), qx = static_cast<float>(ilo);
+    w0[r] = ((x1 - qx) * (y2 - qy) - (x2 - qx) * (y1 - qy)) * inv_area2;
+    w1[r] = ((x2 - qx) * (y0 - qy) - (x0 - qx) * (y2 - qy)) * inv_area2;
+    count[r] = j <= j1 ? ihi - ilo + 1 : 0;
+    first[r] = row_cell[jt] + (ilo - row_first[jt]);
+  }
+  const int width = i1 - i0 + 1;
+  for (int di = 0; di < width; ++di) {
+#pragma omp simd
+    for (int r = 0; r < L; ++r) {
+      const float a = w0[r], b = w1[r];
+      const float w2 = 1.0f - a - b;
+      const std::uint32_t hit = (di < count[r] ? 1u : 0u) & (a < -tol ? 0u : 1u) & (b < -tol ? 0u : 1u) &
+                                (w2 < -tol ? 0u : 1u);
+      t[di * L + r] = a * h0 + b * h1 + w2 * h2;
+      cell[di * L + r] = hit != 0 ? first[r] + di : nc;
+      w0[r] = a + dw0, w1[r] = b + dw1;
+    }
   }
 }
 
@@ -462,8 +585,10 @@ class Workspace {
     return detail::point_triangle_distance2(c, sh_.pts[t[0]], sh_.pts[t[1]], sh_.pts[t[2]]) <= sh_.r * sh_.r;
   }
   std::size_t select(std::size_t& n_small);
-  std::size_t one_cell_faces(std::size_t n_small, std::size_t n_cover);
-  void rasterise(const Vec3& c, std::size_t n_multi);
+  std::size_t one_cell_faces(std::size_t n_small, std::size_t n_cover, std::size_t& n_small_multi);
+  std::size_t small_faces(std::size_t n_small_multi, std::size_t n_multi);
+  void apply_hits(std::size_t m, const int* cell, const float* t);
+  void rasterise(const Vec3& c, const int* list, std::size_t n);
 
   const Shared& sh_;
   std::vector<int> vstamp_, fstamp_, local_;  // by GridMesh vertex (face): stamp, local id
@@ -480,6 +605,9 @@ class Workspace {
   std::vector<std::uint32_t> code_, face_flag_;
   std::vector<int> covering_, multi_, single_cell_, hit_list_;
   std::vector<float> single_t_;                    // the heights the one-cell faces give
+  std::vector<int> slot_cell_, by_span_;  // small_faces, rasterise: the slots' cells, the faces by span
+  std::vector<float> slot_t_;             // and the slots' heights
+  std::vector<std::uint32_t> span_;
   std::vector<float> best_abs_, height_;           // the height grid, plus a scratch cell nc
   std::vector<double> height_d_, acc_;
   Eigen::VectorXd z_;
@@ -568,7 +696,8 @@ void Workspace::gather(std::ptrdiff_t cell_id, int begin, int end, const unsigne
     const Vec3 d = (g.pts[local_vertices_[k]] - centre_) * sh_.inv_r;
     lx_[k] = static_cast<float>(d[0]), ly_[k] = static_cast<float>(d[1]), lz_[k] = static_cast<float>(d[2]);
   }
-  covering_.resize(nlf), multi_.resize(nlf), single_cell_.resize(nlf), hit_list_.resize(nlf);
+  covering_.resize(nlf), multi_.resize(nlf), single_cell_.resize(nlf);
+  if (hit_list_.size() < nlf) hit_list_.resize(nlf);
   // the small faces' corner ids, corner by corner, for select_faces
   for (auto& a : corner_id_) a.resize(first_large);
   face_flag_.resize(first_large);
@@ -661,50 +790,102 @@ std::size_t Workspace::select(std::size_t& n_small) {
 // together, vectorised (test_one_cell_faces), and their hits update the height grid in face
 // order. Returns n_multi, the faces left for rasterise in multi_[0..n_multi): the small faces that
 // cover more than one cell centre, in order, then the large ones.
-std::size_t Workspace::one_cell_faces(std::size_t n_small, std::size_t n_cover) {
+std::size_t Workspace::one_cell_faces(std::size_t n_small, std::size_t n_cover, std::size_t& n_small_multi) {
   const Tables& tab = sh_.tab;
   const int nc = tab.nc;
   const float tol = 1e-6f;  // in cell units: scale independent
-  float* __restrict best_abs = best_abs_.data();
-  float* __restrict height = height_.data();
   int* __restrict scell = single_cell_.data();
   float* __restrict st = single_t_.data();
   std::uint32_t* __restrict smulti = face_flag_.data();  // the flags are used up: reused
   test_one_cell_faces(n_small, covering_.data(), corner_id_[0].data(), corner_id_[1].data(), corner_id_[2].data(),
                       code_.data(), pu_.data(), pv_.data(), ph_.data(), tab.cell_lut.data(), tab.G, nc, tol, scell,
                       st, smulti);
-  // the hits (about half): updating the scratch cell for the others would chain every
-  // iteration to the last through memory
-  int* __restrict hits = hit_list_.data();
-  std::size_t n_hit = 0;
-  for (std::size_t k = 0; k < n_small; ++k) {
-    hits[n_hit] = static_cast<int>(k);
-    n_hit += scell[k] != nc;
-  }
-  for (std::size_t e = 0; e < n_hit; ++e) {
-    const int k = hits[e], cell = scell[k];
-    const float t_hit = st[k], abs_t = std::abs(t_hit);
-    const float b = best_abs[cell], h = height[cell];
-    const bool better = (abs_t < b) | ((abs_t == b) & (t_hit > h));
-    best_abs[cell] = better ? abs_t : b;
-    height[cell] = better ? t_hit : h;
-  }
+  apply_hits(n_small, scell, st);
   int* __restrict mul = multi_.data();
   std::size_t n_multi = 0;
   for (std::size_t k = 0; k < n_small; ++k) {
     mul[n_multi] = covering_[k];
     n_multi += smulti[k];
   }
+  n_small_multi = n_multi;
   for (std::size_t k = n_small; k < n_cover; ++k) mul[n_multi++] = covering_[k];
   return n_multi;
 }
 
-// The faces multi_[0..n_multi) rasterised one by one into the height grid: each cell whose centre
+// The hits cell[0..m) (cell nc: none) at heights t into the height grid. The nearest hit wins, of
+// two equally near the one above: the result does not depend on the order of the hits.
+void Workspace::apply_hits(std::size_t m, const int* cell, const float* t) {
+  const int nc = sh_.tab.nc;
+  float* __restrict best_abs = best_abs_.data();
+  float* __restrict height = height_.data();
+  if (hit_list_.size() < m) hit_list_.resize(m);
+  int* __restrict hits = hit_list_.data();
+  std::size_t n_hit = 0;
+  // the hits first (about half): updating the scratch cell for the others would chain every
+  // iteration to the last through memory
+  for (std::size_t k = 0; k < m; ++k) {
+    hits[n_hit] = static_cast<int>(k);
+    n_hit += cell[k] != nc;
+  }
+  for (std::size_t e = 0; e < n_hit; ++e) {
+    const int k = hits[e], cl = cell[k];
+    const float t_hit = t[k], abs_t = std::abs(t_hit);
+    const float b = best_abs[cl], h = height[cl];
+    const bool better = (abs_t < b) | ((abs_t == b) & (t_hit > h));
+    best_abs[cl] = better ? abs_t : b;
+    height[cl] = better ? t_hit : h;
+  }
+}
+
+// The small faces multi_[0..n_small_multi) (each covering more than one cell centre), sorted by
+// the cells they span: those within 2 x 2, 3 x 3 and 4 x 4 cells are tested together
+// (test_faces_2x2 ..), and their hits put in the grid. Leaves at the end of by_span_ the faces for rasterise:
+// the small ones that span more, then the large ones (multi_[n_small_multi..n_multi)); returns
+// how many. The grid does not depend on the order in which the faces are tested.
+std::size_t Workspace::small_faces(std::size_t n_small_multi, std::size_t n_multi) {
+  const Tables& tab = sh_.tab;
+  const float tol = 1e-6f;  // in cell units: scale independent
+  const std::size_t n = n_small_multi;
+  if (span_.size() < n) span_.resize(n);
+  if (by_span_.size() < n_multi) by_span_.resize(n_multi);
+  face_spans(n, multi_.data(), corner_id_[0].data(), corner_id_[1].data(), corner_id_[2].data(), code_.data(),
+             span_.data());
+  // counting sort into spans 2, 3, 4 and more (span 1 would be a one-cell face: not here)
+  std::size_t start[4] = {0, 0, 0, 0};
+  for (std::size_t k = 0; k < n; ++k) ++start[std::min<std::uint32_t>(std::max<std::uint32_t>(span_[k], 2u), 5u) - 2];
+  std::size_t end[4] = {start[0], 0, 0, 0};
+  for (int c = 1; c < 4; ++c) end[c] = end[c - 1] + start[c];
+  std::size_t fill[4] = {0, end[0], end[1], end[2]};
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::uint32_t c = std::min<std::uint32_t>(std::max<std::uint32_t>(span_[k], 2u), 5u) - 2;
+    by_span_[fill[c]++] = multi_[k];
+  }
+  if (slot_cell_.size() < 16 * n) slot_cell_.resize(16 * n), slot_t_.resize(16 * n);
+  using Kernel = void (*)(std::size_t, const int*, const int*, const int*, const int*, const std::uint32_t*,
+                          const float*, const float*, const float*, const int*, const int*, const int*, int, int,
+                          float, int*, float*);
+  const Kernel kernel[3] = {test_faces_2x2, test_faces_3x3, test_faces_4x4};
+  std::size_t from = 0;
+  for (int c = 0; c < 3; ++c) {
+    const std::size_t m = end[c] - from;
+    kernel[c](m, by_span_.data() + from, corner_id_[0].data(), corner_id_[1].data(), corner_id_[2].data(),
+              code_.data(), pu_.data(), pv_.data(), ph_.data(), tab.row_first.data(), tab.row_last.data(),
+              tab.row_cell.data(), tab.G, tab.nc, tol, slot_cell_.data(), slot_t_.data());
+    apply_hits(static_cast<std::size_t>((c + 2) * (c + 2)) * m, slot_cell_.data(), slot_t_.data());
+    from = end[c];
+  }
+  // the rest: the small faces spanning more than 4 cells, then the large ones
+  for (std::size_t k = n; k < n_multi; ++k) by_span_[k] = multi_[k];
+  return n_multi - end[2];
+}
+
+// The faces list[0..n) (the small ones spanning more than 4 x 4 cells, then the large ones)
+// into the height grid, face by face, eight rows at a time (face_rows): each cell whose centre
 // lies in the face's projected bounding box and whose line meets the face (a large face: only
 // when it passes within R of the member at c). The arithmetic of test_one_cell_faces.
-void Workspace::rasterise(const Vec3& c, std::size_t n_multi) {
+void Workspace::rasterise(const Vec3& c, const int* list, std::size_t n) {
   const Tables& tab = sh_.tab;
-  const int nc = tab.nc;
+  const int nc = tab.nc, G = tab.G;
   const std::size_t first_large = first_large_;
   const int* row_first = tab.row_first.data();
   const int* row_last = tab.row_last.data();
@@ -712,73 +893,33 @@ void Workspace::rasterise(const Vec3& c, std::size_t n_multi) {
   const float* pu = pu_.data();
   const float* pv = pv_.data();
   const float* ph = ph_.data();
-  float* __restrict best_abs = best_abs_.data();
-  float* __restrict height = height_.data();
   const float tol = 1e-6f;  // in cell units: scale independent
-  // the cell's line meets the face at height t: nearest hit wins; of two equally near, the
-  // one above (independent of face order). Branch-free: `use` is false for no cell.
-  auto update = [&](int cell, bool use, float w0, float w1, float h0, float h1, float h2) {
-    const float w2 = 1.0f - w0 - w1;
-    const float t_hit = w0 * h0 + w1 * h1 + w2 * h2;
-    const float abs_t = std::abs(t_hit);
-    const float b = best_abs[cell], h = height[cell];
-    const bool inside = !((w0 < -tol) | (w1 < -tol) | (w2 < -tol));
-    const bool better = use & inside & ((abs_t < b) | ((abs_t == b) & (t_hit > h)));
-    best_abs[cell] = better ? abs_t : b;
-    height[cell] = better ? t_hit : h;
-  };
   const std::uint32_t* __restrict cd = code_.data();
-  // the cells whose centre lies in a face's projected bounding box, from its corners' codes
-  auto face_cells = [&](const int* t, int& i0, int& i1, int& j0, int& j1) {
-    const std::uint32_t c0 = cd[t[0]], c1 = cd[t[1]], c2 = cd[t[2]];
-    i0 = std::min({corner_lo(c0, 0), corner_lo(c1, 0), corner_lo(c2, 0)});
-    i1 = std::max({corner_hi(c0, 0), corner_hi(c1, 0), corner_hi(c2, 0)});
-    j0 = std::min({corner_lo(c0, 9), corner_lo(c1, 9), corner_lo(c2, 9)});
-    j1 = std::max({corner_hi(c0, 9), corner_hi(c1, 9), corner_hi(c2, 9)});
-  };
-  for (std::size_t k = 0; k < n_multi; ++k) {
-    const std::size_t f = static_cast<std::size_t>(multi_[k]);
+  std::size_t used = 0;  // slots of slot_cell_, slot_t_ written, put in the grid at the end
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t f = static_cast<std::size_t>(list[k]);
     const int* t = &local_faces_[3 * f];
     int i0, i1, j0, j1;
-    face_cells(t, i0, i1, j0, j1);
-    if (f >= first_large && (i0 > i1 || j0 > j1 || !large_within_r(f, c))) continue;
+    face_box(cd[t[0]], cd[t[1]], cd[t[2]], i0, i1, j0, j1);
+    if (i0 > i1 || j0 > j1) continue;  // (only a large face can have no cell)
+    if (f >= first_large && !large_within_r(f, c)) continue;
     const float x0 = pu[t[0]], x1 = pu[t[1]], x2 = pu[t[2]];
     const float y0 = pv[t[0]], y1 = pv[t[1]], y2 = pv[t[2]];
     const float area2 = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0);
     if (!(std::abs(area2) > 1e-10f)) continue;  // seen edge-on: no line crosses it
-    const float h0 = ph[t[0]], h1 = ph[t[1]], h2 = ph[t[2]];
-    // barycentric coordinates are affine in the cell centre: step them along each row
+    // barycentric coordinates are affine in the cell centre: computed at each row's first cell,
+    // then stepped along the row
     const float inv_area2 = 1.0f / area2;
     const float dw0 = (y1 - y2) * inv_area2, dw1 = (y2 - y0) * inv_area2;
-    auto row_start = [&](int j, int ilo, float& w0, float& w1) {
-      const float qy = static_cast<float>(j), qx = static_cast<float>(ilo);
-      w0 = ((x1 - qx) * (y2 - qy) - (x2 - qx) * (y1 - qy)) * inv_area2;
-      w1 = ((x2 - qx) * (y0 - qy) - (x0 - qx) * (y2 - qy)) * inv_area2;
-    };
-    if (i1 - i0 <= 1 && j1 - j0 <= 1) {  // at most 2 x 2 cells: no branch
-      for (int dj = 0; dj < 2; ++dj) {
-        const int j = j0 + dj;  // row G is an empty sentinel
-        const int ilo = std::max(i0, row_first[j]), ihi = std::min(i1, row_last[j]);
-        const bool row = j <= j1;
-        float w0, w1;
-        row_start(j, ilo, w0, w1);
-        const bool use_a = row & (ilo <= ihi), use_b = row & (ilo + 1 <= ihi);
-        const int cell_a = use_a ? row_cell[j] + (ilo - row_first[j]) : nc;
-        const int cell_b = use_b ? cell_a + 1 : nc;  // cell nc: scratch
-        update(cell_a, use_a, w0, w1, h0, h1, h2);
-        update(cell_b, use_b, w0 + dw0, w1 + dw1, h0, h1, h2);
-      }
-      continue;
-    }
-    for (int j = j0; j <= j1; ++j) {
-      const int ilo = std::max(i0, row_first[j]), ihi = std::min(i1, row_last[j]);
-      if (ilo > ihi) continue;
-      float w0, w1;
-      row_start(j, ilo, w0, w1);
-      int cell = row_cell[j] + (ilo - row_first[j]);
-      for (int i = ilo; i <= ihi; ++i, ++cell, w0 += dw0, w1 += dw1) update(cell, true, w0, w1, h0, h1, h2);
+    const std::size_t slots = static_cast<std::size_t>(8 * (i1 - i0 + 1));
+    for (int jb = j0; jb <= j1; jb += 8) {  // 8 rows at a time
+      if (slot_cell_.size() < used + slots) slot_cell_.resize(2 * (used + slots)), slot_t_.resize(2 * (used + slots));
+      face_rows(i0, i1, jb, j1, row_first, row_last, row_cell, G, x0, x1, x2, y0, y1, y2, inv_area2, dw0, dw1,
+                ph[t[0]], ph[t[1]], ph[t[2]], tol, nc, slot_cell_.data() + used, slot_t_.data() + used);
+      used += slots;
     }
   }
+  apply_hits(used, slot_cell_.data(), slot_t_.data());
 }
 
 void Workspace::heights(int m, const Frame* fr) {
@@ -790,8 +931,10 @@ void Workspace::heights(int m, const Frame* fr) {
                    code_.data());
   std::size_t n_small = 0;
   const std::size_t n_cover = select(n_small);
-  const std::size_t n_multi = one_cell_faces(n_small, n_cover);
-  rasterise(sh_.g.pts[m], n_multi);
+  std::size_t n_small_multi = 0;
+  const std::size_t n_multi = one_cell_faces(n_small, n_cover, n_small_multi);
+  const std::size_t n_rest = small_faces(n_small_multi, n_multi);
+  rasterise(sh_.g.pts[m], by_span_.data() + (n_multi - n_rest), n_rest);
 }
 
 void Workspace::moments(float* dst) {

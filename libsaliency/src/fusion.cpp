@@ -175,29 +175,62 @@ ScaleCues scale_cues(const Field& f, const std::vector<int>& patch, int n_patche
     }
   };
   const std::ptrdiff_t stride = std::max<std::ptrdiff_t>(1, (n + 999) / 1000);
-  std::vector<std::ptrdiff_t> rows;
-  for (std::ptrdiff_t i = 0; i < n; i += stride) rows.push_back(i);
-  const std::ptrdiff_t n_rows = static_cast<std::ptrdiff_t>(rows.size());
-  std::vector<std::size_t> first(rows.size() + 1, 0);
-  for (std::size_t r = 0; r < rows.size(); ++r) first[r + 1] = first[r] + static_cast<std::size_t>(n - rows[r] - 1);
-  std::vector<double> upper(first.back());
+  const std::ptrdiff_t n_rows = (n + stride - 1) / stride;  // rows r · stride
+  const std::ptrdiff_t n_blocks = (n_rows + kBlock - 1) / kBlock;
+  // The median by the order keys' top 16 bits (select.h) without storing the pairs (at 3 000 patches
+  // they are 3 M doubles, whose zeroing and page faults cost more than computing them twice): one
+  // pass counts every pair's bin, a second keeps the pairs in the median's bin, and kth_smallest
+  // finishes on those. The same value as kth_smallest over every pair.
+  const auto for_each_pair_block = [&](auto&& visit) {
 #pragma omp parallel
-  {
-    Eigen::MatrixXd d2;
+    {
+      Eigen::MatrixXd d2;
+      auto state = visit.begin_thread();
 #pragma omp for schedule(static)
-    for (std::ptrdiff_t b = 0; b < (n_rows + kBlock - 1) / kBlock; ++b) {
-      const std::ptrdiff_t r0 = b * kBlock, nb_rows = std::min(kBlock, n_rows - r0);
-      squared_distances(0, n, rows[static_cast<std::size_t>(r0)], stride, nb_rows, d2);  // rows[r] = r · stride
-      for (std::ptrdiff_t r = 0; r < nb_rows; ++r) {
-        const std::ptrdiff_t i = rows[static_cast<std::size_t>(r0 + r)];
-        std::copy(d2.col(r).data() + i + 1, d2.col(r).data() + n,
-                  upper.begin() + static_cast<std::ptrdiff_t>(first[static_cast<std::size_t>(r0 + r)]));
+      for (std::ptrdiff_t b = 0; b < n_blocks; ++b) {
+        const std::ptrdiff_t r0 = b * kBlock, nb_rows = std::min(kBlock, n_rows - r0);
+        squared_distances(0, n, r0 * stride, stride, nb_rows, d2);
+        for (std::ptrdiff_t r = 0; r < nb_rows; ++r) {
+          const std::ptrdiff_t i = (r0 + r) * stride;
+          visit.pairs(state, d2.col(r).data() + i + 1, n - i - 1);
+        }
       }
+#pragma omp critical(fusion_median)
+      visit.end_thread(state);
     }
-  }
+  };
+  std::size_t n_pairs = 0;
+  std::vector<std::size_t> bins(std::size_t(1) << 16, 0);
+  struct Count {
+    std::vector<std::size_t>& bins;
+    std::size_t& total;
+    std::vector<std::size_t> begin_thread() const { return std::vector<std::size_t>(bins.size(), 0); }
+    void pairs(std::vector<std::size_t>& c, const double* x, std::ptrdiff_t m) const {
+      for (std::ptrdiff_t k = 0; k < m; ++k) ++c[detail::order_key(x[k]) >> 48];
+    }
+    void end_thread(std::vector<std::size_t>& c) const {
+      for (std::size_t k = 0; k < c.size(); ++k) bins[k] += c[k], total += c[k];
+    }
+  };
+  for_each_pair_block(Count{bins, n_pairs});
   double h = 1.0;
-  if (!upper.empty()) {
-    const double mid = detail::kth_smallest(upper, upper.size() / 2);
+  if (n_pairs > 0) {
+    std::size_t rank = n_pairs / 2, top = 0;
+    while (bins[top] <= rank) rank -= bins[top++];
+    std::vector<double> kept;
+    kept.reserve(bins[top]);
+    struct Keep {
+      std::vector<double>& kept;
+      std::uint64_t top;
+      std::vector<double> begin_thread() const { return {}; }
+      void pairs(std::vector<double>& v, const double* x, std::ptrdiff_t m) const {
+        for (std::ptrdiff_t k = 0; k < m; ++k)
+          if ((detail::order_key(x[k]) >> 48) == top) v.push_back(x[k]);
+      }
+      void end_thread(std::vector<double>& v) const { kept.insert(kept.end(), v.begin(), v.end()); }
+    };
+    for_each_pair_block(Keep{kept, top});
+    const double mid = detail::kth_smallest(kept, rank);  // the order of `kept` does not matter
     h = mid > 0 ? mid : 1.0;
   }
   c.rarity.assign(np, 0.0), c.global.assign(np, 0.0), c.local.assign(np, 0.0);
