@@ -4,6 +4,7 @@
 #include <meshsal/log.h>
 #include <meshsal/properties.h>
 
+#include "compact.h"
 #include "simd.h"
 #include "spatial.h"
 
@@ -774,15 +775,10 @@ std::size_t Workspace::select(std::size_t& n_small) {
   const std::size_t first_large = first_large_, nlf = nlf_;
   select_faces(first_large, corner_id_[0].data(), corner_id_[1].data(), corner_id_[2].data(), code_.data(),
                face_flag_.data());
-  int* __restrict cov = covering_.data();
-  const std::uint32_t* __restrict flag = face_flag_.data();
-  std::size_t n_cover = 0, f = 0;
-  for (; f < first_large; ++f) {  // without a branch a face
-    cov[n_cover] = static_cast<int>(f);
-    n_cover += flag[f];
-  }
+  int* cov = covering_.data();
+  std::size_t n_cover = detail::compact(first_large, face_flag_.data(), 0u, nullptr, cov);
   n_small = n_cover;
-  for (f = first_large; f < nlf; ++f) cov[n_cover++] = static_cast<int>(f);
+  for (std::size_t f = first_large; f < nlf; ++f) cov[n_cover++] = static_cast<int>(f);
   return n_cover;
 }
 
@@ -801,12 +797,8 @@ std::size_t Workspace::one_cell_faces(std::size_t n_small, std::size_t n_cover, 
                       code_.data(), pu_.data(), pv_.data(), ph_.data(), tab.cell_lut.data(), tab.G, nc, tol, scell,
                       st, smulti);
   apply_hits(n_small, scell, st);
-  int* __restrict mul = multi_.data();
-  std::size_t n_multi = 0;
-  for (std::size_t k = 0; k < n_small; ++k) {
-    mul[n_multi] = covering_[k];
-    n_multi += smulti[k];
-  }
+  int* mul = multi_.data();
+  std::size_t n_multi = detail::compact(n_small, smulti, 0u, covering_.data(), mul);
   n_small_multi = n_multi;
   for (std::size_t k = n_small; k < n_cover; ++k) mul[n_multi++] = covering_[k];
   return n_multi;
@@ -820,13 +812,10 @@ void Workspace::apply_hits(std::size_t m, const int* cell, const float* t) {
   float* __restrict height = height_.data();
   if (hit_list_.size() < m) hit_list_.resize(m);
   int* __restrict hits = hit_list_.data();
-  std::size_t n_hit = 0;
   // the hits first (about half): updating the scratch cell for the others would chain every
   // iteration to the last through memory
-  for (std::size_t k = 0; k < m; ++k) {
-    hits[n_hit] = static_cast<int>(k);
-    n_hit += cell[k] != nc;
-  }
+  const std::size_t n_hit = detail::compact(m, reinterpret_cast<const std::uint32_t*>(cell),
+                                            static_cast<std::uint32_t>(nc), nullptr, hits);
   for (std::size_t e = 0; e < n_hit; ++e) {
     const int k = hits[e], cl = cell[k];
     const float t_hit = t[k], abs_t = std::abs(t_hit);
