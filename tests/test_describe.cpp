@@ -1,6 +1,8 @@
 // The Zernike descriptor: basis, closed-form moments, invariances, messy meshes.
 #include "helpers.h"
 
+#include "../libsaliency/src/compact.h"
+
 #include <meshsal/describe.h>
 #include <meshsal/error.h>
 #include <meshsal/geometry.h>
@@ -461,4 +463,31 @@ TEST_CASE("shared descriptors do not change when a dense mesh is rotated, transl
   // distances and angles only: rounding can flip a choice at the bounds, rarely
   INFO("vertices within 1e-4: " << close << " of " << m.n_vertices());
   CHECK(double(close) / double(m.n_vertices()) >= 0.99);
+}
+
+TEST_CASE("compaction keeps the passing elements in order, at every length and on every path") {
+  // compact() takes the AVX-512 path where the CPU has it; compact_scalar is the definition
+  std::vector<std::uint32_t> key(100);
+  std::vector<int> values(100);
+  unsigned state = 12345;
+  for (std::size_t k = 0; k < key.size(); ++k) {
+    state = state * 1103515245u + 12345u;
+    key[k] = (state >> 16) % 3;  // skip 1: about a third fails
+    values[k] = static_cast<int>(state >> 8);
+  }
+  for (std::size_t n : {0, 1, 15, 16, 17, 31, 32, 33, 64, 99, 100})
+    for (const int* v : {static_cast<const int*>(nullptr), static_cast<const int*>(values.data())}) {
+      std::vector<int> expect;
+      for (std::size_t k = 0; k < n; ++k)
+        if (key[k] != 1u) expect.push_back(v ? v[k] : static_cast<int>(k));
+      std::vector<int> out(n + 1, -7), ref(n + 1, -7);
+      const std::size_t m = detail::compact(n, key.data(), 1u, v, out.data());
+      const std::size_t m_ref = detail::compact_scalar(n, key.data(), 1u, v, 0, ref.data());
+      INFO("n = " << n << (v ? ", values" : ", indices"));
+      REQUIRE(m == expect.size());
+      REQUIRE(m_ref == expect.size());
+      CHECK(std::equal(expect.begin(), expect.end(), out.begin()));
+      CHECK(std::equal(expect.begin(), expect.end(), ref.begin()));
+      CHECK(out[n] == -7);  // nothing written past n
+    }
 }
