@@ -1,4 +1,5 @@
 #include "cli.h"
+#include "hugepages.h"
 
 #include <meshsal/error.h>
 #include <meshsal/log.h>
@@ -170,6 +171,7 @@ int run(CLI::App& app, int argc, char** argv, const std::function<void()>& body)
   const std::string name = app.get_name();
   try {
     app.parse(argc, argv);
+    reexec_with_huge_pages(argv);  // after the parse, so that --help and usage errors do not pay for it
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
   } catch (const CLI::CallForAllHelp& e) {

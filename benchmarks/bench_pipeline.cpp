@@ -6,6 +6,7 @@
 // (background and foreground absorbed times, seed selection included), medians of 9 runs.
 #include "bench_common.h"
 #include "stage_times.h"
+#include "hugepages.h"  // apps/: the programs' huge-page setting, so that the figures are theirs
 
 #include <meshsal/describe.h>
 #include <meshsal/io.h>
@@ -82,6 +83,7 @@ void bench_markov(const std::string& name, const Mesh& input, const SaliencyOpti
 }  // namespace
 
 int main(int argc, char** argv) {
+  meshsal::cli::reexec_with_huge_pages(argv);
   std::string data = "../shared/data/meshes";
   bool big = false, markov_only = false;
   SaliencyOptions so;

@@ -12,6 +12,7 @@
 // per-file form the report's Table 1 and scaling series need.
 #include "bench_common.h"
 #include "stage_times.h"
+#include "hugepages.h"  // apps/: the programs' huge-page setting, so that the figures are theirs
 
 #include <meshsal/baselines.h>
 #include <meshsal/describe.h>
@@ -35,6 +36,7 @@ using bench::median;
 using bench::peak_mib;
 
 int main(int argc, char** argv) {
+  meshsal::cli::reexec_with_huge_pages(argv);
   std::string path, label;
   int runs = 3, lee_runs = -1;
   SaliencyOptions so;

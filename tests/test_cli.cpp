@@ -48,6 +48,22 @@ TEST_CASE("describe writes .om to a file and to a pipe, with the same bytes") {
   CHECK_THAT(listing, Catch::Contains("length=25"));
 }
 
+TEST_CASE("the programs run themselves again with malloc's huge pages: the same bytes, stdin kept") {
+  // apps/hugepages.h: where transparent huge pages are "madvise", a program re-executes itself with
+  // GLIBC_TUNABLES=glibc.malloc.hugetlb=1 (added to the user's own tunables); MESHSAL_HUGE_PAGES=0
+  // turns that off. Either way the output is the same, and a pipe's bytes reach the re-executed
+  // process.
+  const std::string in = bundled_mesh(), out_on = temp_dir() + "/cli_hp_on.om";
+  REQUIRE(run_command(app("meshsal-describe") + " " + in + " " + out_on + kQuiet) == 0);
+  std::string off, piped;
+  REQUIRE(run_command("MESHSAL_HUGE_PAGES=0 " + app("meshsal-describe") + " " + in + " -" + kQuiet, &off) == 0);
+  CHECK(off == bytes_of(out_on));
+  REQUIRE(run_command("cat " + out_on + " | GLIBC_TUNABLES=glibc.malloc.check=0 " + app("meshsal-describe") + " - -" +
+                          kQuiet,
+                      &piped) == 0);
+  CHECK(piped == bytes_of(out_on));
+}
+
 TEST_CASE("inspect --dump prints one line per file vertex") {
   const std::string out = temp_dir() + "/cli_dump.om";
   REQUIRE(run_command(app("meshsal-describe") + " " + bundled_mesh() + " " + out + kQuiet) == 0);
