@@ -6,8 +6,9 @@
 // costs ~13 µs: the whole job on a 951 K-vertex mesh spends ~2 s in them. So a program calls
 // reexec_with_huge_pages first: where the mode is madvise and the user has not set the tunable,
 // it runs itself again (the same argv, stdin untouched) with the tunable added. Results are the
-// same bits: only where malloc's memory comes from changes. MESHSAL_HUGE_PAGES=0 turns it off;
-// the library itself never does this (a program that links it can set the tunable itself).
+// same bits: only where malloc's memory comes from changes. MESHSAL_HUGE_PAGES=0 turns it off,
+// and it is off under valgrind; the library itself never does this (a program that links it can
+// set the tunable itself).
 #pragma once
 
 #include <cstdlib>
@@ -28,6 +29,8 @@ inline void reexec_with_huge_pages(char** argv) {
     return;
   }
   if (const char* off = std::getenv("MESHSAL_HUGE_PAGES"); off && std::strcmp(off, "0") == 0) return;
+  // under valgrind the process run again would escape it (children are not traced by default)
+  if (const char* pre = std::getenv("LD_PRELOAD"); pre && std::strstr(pre, "vgpreload")) return;
   const char* old = std::getenv("GLIBC_TUNABLES");
   const std::string before = old ? old : "";
   if (before.find("glibc.malloc.hugetlb") != std::string::npos) return;  // the user's choice
