@@ -245,22 +245,24 @@ void test_one_cell_faces(std::size_t n, const int* __restrict cov, const int* __
   }
 }
 
-// span[k]: how many columns or rows (the more) the cells of face list[k] span (arrays as for
-// test_one_cell_faces).
+// cls[k]: the size class of face list[k], a face covering more than one cell centre (arrays as
+// for test_one_cell_faces): 0, 1, 2 when its cells span at most 2, 3, 4 columns and as many rows,
+// 3 when more.
 MESHSAL_WIDE_CLONES
-void face_spans(std::size_t n, const int* __restrict list, const int* __restrict v0, const int* __restrict v1,
-                const int* __restrict v2, const std::uint32_t* __restrict code, std::uint32_t* __restrict span) {
+void face_classes(std::size_t n, const int* __restrict list, const int* __restrict v0, const int* __restrict v1,
+                  const int* __restrict v2, const std::uint32_t* __restrict code, std::uint32_t* __restrict cls) {
 #pragma omp simd
   for (std::size_t k = 0; k < n; ++k) {
     const int f = list[k];
     int i0, i1, j0, j1;
     face_box(code[v0[f]], code[v1[f]], code[v2[f]], i0, i1, j0, j1);
-    span[k] = static_cast<std::uint32_t>(std::max(i1 - i0, j1 - j0) + 1);
+    const int span = std::max(i1 - i0, j1 - j0) + 1;  // >= 2 here
+    cls[k] = static_cast<std::uint32_t>(std::min(std::max(span, 2), 5) - 2);
   }
 }
 
-// The faces list[0..n) (small faces whose cells span at most N columns and N rows; arrays as for
-// test_one_cell_faces): slot s = dj N + di of face k, cell[s n + k] and t[s n + k], is the cell
+// The faces list[0..n) (small faces whose cells span at most N columns and N rows, as
+// face_classes sorted them; arrays as for test_one_cell_faces): slot s = dj N + di of face k, cell[s n + k] and t[s n + k], is the cell
 // at row j0 + dj and column ilo + di (ilo: the row's first column in both the box and the disk)
 // and the height there; cell nc when that cell is outside the box or the disk, when the face is
 // seen edge-on, or when the cell's line misses it. The arithmetic of Workspace::rasterise:
@@ -278,11 +280,10 @@ __attribute__((always_inline)) inline void test_small_faces_n(
     const int f = list[k], a = v0[f], b = v1[f], c = v2[f];
     int i0, i1, j0, j1;
     face_box(code[a], code[b], code[c], i0, i1, j0, j1);
-    const std::uint32_t fits = (i1 - i0 < N ? 1u : 0u) & (j1 - j0 < N ? 1u : 0u);
     const float x0 = pu[a], x1 = pu[b], x2 = pu[c], y0 = pv[a], y1 = pv[b], y2 = pv[c];
     const float h0 = ph[a], h1 = ph[b], h2 = ph[c];
     const float area2 = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0);
-    const std::uint32_t ok = fits & (std::abs(area2) > 1e-10f ? 1u : 0u);
+    const std::uint32_t ok = std::abs(area2) > 1e-10f ? 1u : 0u;
     const float inv_area2 = 1.0f / area2;
     const float dw0 = (y1 - y2) * inv_area2, dw1 = (y2 - y0) * inv_area2;
 #pragma GCC unroll 4
@@ -608,7 +609,7 @@ class Workspace {
   std::vector<float> single_t_;                    // the heights the one-cell faces give
   std::vector<int> slot_cell_, by_span_;  // small_faces, rasterise: the slots' cells, the faces by span
   std::vector<float> slot_t_;             // and the slots' heights
-  std::vector<std::uint32_t> span_;
+  std::vector<std::uint32_t> class_;
   std::vector<float> best_abs_, height_;           // the height grid, plus a scratch cell nc
   std::vector<double> height_d_, acc_;
   Eigen::VectorXd z_;
@@ -698,7 +699,6 @@ void Workspace::gather(std::ptrdiff_t cell_id, int begin, int end, const unsigne
     lx_[k] = static_cast<float>(d[0]), ly_[k] = static_cast<float>(d[1]), lz_[k] = static_cast<float>(d[2]);
   }
   covering_.resize(nlf), multi_.resize(nlf), single_cell_.resize(nlf);
-  if (hit_list_.size() < nlf) hit_list_.resize(nlf);
   // the small faces' corner ids, corner by corner, for select_faces
   for (auto& a : corner_id_) a.resize(first_large);
   face_flag_.resize(first_large);
@@ -827,28 +827,24 @@ void Workspace::apply_hits(std::size_t m, const int* cell, const float* t) {
 }
 
 // The small faces multi_[0..n_small_multi) (each covering more than one cell centre), sorted by
-// the cells they span: those within 2 x 2, 3 x 3 and 4 x 4 cells are tested together
-// (test_faces_2x2 ..), and their hits put in the grid. Leaves at the end of by_span_ the faces for rasterise:
-// the small ones that span more, then the large ones (multi_[n_small_multi..n_multi)); returns
-// how many. The grid does not depend on the order in which the faces are tested.
+// size class (face_classes, a counting sort into by_span_): those within 2 x 2, 3 x 3 and 4 x 4
+// cells are tested together (test_faces_2x2 ..) and their hits put in the grid. The faces left
+// for rasterise are by_span_[rest..n_multi): the small ones that span more, then the large ones
+// (multi_[n_small_multi..n_multi)); returns rest. The grid does not depend on the order in which
+// the faces are tested.
 std::size_t Workspace::small_faces(std::size_t n_small_multi, std::size_t n_multi) {
   const Tables& tab = sh_.tab;
   const float tol = 1e-6f;  // in cell units: scale independent
   const std::size_t n = n_small_multi;
-  if (span_.size() < n) span_.resize(n);
+  if (class_.size() < n) class_.resize(n);
   if (by_span_.size() < n_multi) by_span_.resize(n_multi);
-  face_spans(n, multi_.data(), corner_id_[0].data(), corner_id_[1].data(), corner_id_[2].data(), code_.data(),
-             span_.data());
-  // counting sort into spans 2, 3, 4 and more (span 1 would be a one-cell face: not here)
-  std::size_t start[4] = {0, 0, 0, 0};
-  for (std::size_t k = 0; k < n; ++k) ++start[std::min<std::uint32_t>(std::max<std::uint32_t>(span_[k], 2u), 5u) - 2];
-  std::size_t end[4] = {start[0], 0, 0, 0};
-  for (int c = 1; c < 4; ++c) end[c] = end[c - 1] + start[c];
+  face_classes(n, multi_.data(), corner_id_[0].data(), corner_id_[1].data(), corner_id_[2].data(), code_.data(),
+               class_.data());
+  std::size_t end[4] = {0, 0, 0, 0};  // class c's faces: by_span_[end[c - 1]..end[c])
+  for (std::size_t k = 0; k < n; ++k) ++end[class_[k]];
+  for (int c = 1; c < 4; ++c) end[c] += end[c - 1];
   std::size_t fill[4] = {0, end[0], end[1], end[2]};
-  for (std::size_t k = 0; k < n; ++k) {
-    const std::uint32_t c = std::min<std::uint32_t>(std::max<std::uint32_t>(span_[k], 2u), 5u) - 2;
-    by_span_[fill[c]++] = multi_[k];
-  }
+  for (std::size_t k = 0; k < n; ++k) by_span_[fill[class_[k]]++] = multi_[k];
   if (slot_cell_.size() < 16 * n) slot_cell_.resize(16 * n), slot_t_.resize(16 * n);
   using Kernel = void (*)(std::size_t, const int*, const int*, const int*, const int*, const std::uint32_t*,
                           const float*, const float*, const float*, const int*, const int*, const int*, int, int,
@@ -863,9 +859,8 @@ std::size_t Workspace::small_faces(std::size_t n_small_multi, std::size_t n_mult
     apply_hits(static_cast<std::size_t>((c + 2) * (c + 2)) * m, slot_cell_.data(), slot_t_.data());
     from = end[c];
   }
-  // the rest: the small faces spanning more than 4 cells, then the large ones
-  for (std::size_t k = n; k < n_multi; ++k) by_span_[k] = multi_[k];
-  return n_multi - end[2];
+  for (std::size_t k = n; k < n_multi; ++k) by_span_[k] = multi_[k];  // then the large ones
+  return end[2];
 }
 
 // The faces list[0..n) (the small ones spanning more than 4 x 4 cells, then the large ones)
@@ -922,8 +917,8 @@ void Workspace::heights(int m, const Frame* fr) {
   const std::size_t n_cover = select(n_small);
   std::size_t n_small_multi = 0;
   const std::size_t n_multi = one_cell_faces(n_small, n_cover, n_small_multi);
-  const std::size_t n_rest = small_faces(n_small_multi, n_multi);
-  rasterise(sh_.g.pts[m], by_span_.data() + (n_multi - n_rest), n_rest);
+  const std::size_t rest = small_faces(n_small_multi, n_multi);
+  rasterise(sh_.g.pts[m], by_span_.data() + rest, n_multi - rest);
 }
 
 void Workspace::moments(float* dst) {

@@ -206,7 +206,7 @@ ScaleCues scale_cues(const Field& f, const std::vector<int>& patch, int n_patche
     std::size_t& total;
     std::vector<std::size_t> begin_thread() const { return std::vector<std::size_t>(bins.size(), 0); }
     void pairs(std::vector<std::size_t>& c, const double* x, std::ptrdiff_t m) const {
-      for (std::ptrdiff_t k = 0; k < m; ++k) ++c[detail::order_key(x[k]) >> 48];
+      for (std::ptrdiff_t k = 0; k < m; ++k) ++c[detail::top_bin(x[k])];
     }
     void end_thread(std::vector<std::size_t>& c) const {
       for (std::size_t k = 0; k < c.size(); ++k) bins[k] += c[k], total += c[k];
@@ -215,17 +215,17 @@ ScaleCues scale_cues(const Field& f, const std::vector<int>& patch, int n_patche
   for_each_pair_block(Count{bins, n_pairs});
   double h = 1.0;
   if (n_pairs > 0) {
-    std::size_t rank = n_pairs / 2, top = 0;
-    while (bins[top] <= rank) rank -= bins[top++];
+    std::size_t rank = n_pairs / 2;
+    const std::uint32_t top = detail::bin_of_rank(bins, rank);
     std::vector<double> kept;
     kept.reserve(bins[top]);
     struct Keep {
       std::vector<double>& kept;
-      std::uint64_t top;
+      std::uint32_t top;
       std::vector<double> begin_thread() const { return {}; }
       void pairs(std::vector<double>& v, const double* x, std::ptrdiff_t m) const {
         for (std::ptrdiff_t k = 0; k < m; ++k)
-          if ((detail::order_key(x[k]) >> 48) == top) v.push_back(x[k]);
+          if (detail::top_bin(x[k]) == top) v.push_back(x[k]);
       }
       void end_thread(std::vector<double>& v) const { kept.insert(kept.end(), v.begin(), v.end()); }
     };

@@ -25,6 +25,19 @@ inline double from_order_key(std::uint64_t k) {
   return x;
 }
 
+/// The top 16 bits of x's order key: the first level of kth_smallest's counting (2^16 bins).
+inline std::uint32_t top_bin(double x) { return static_cast<std::uint32_t>(order_key(x) >> 48); }
+
+/// The bin of counts that holds rank (0-based, below the counts' total), and rank made relative to
+/// that bin's first value.
+template <class Count>
+std::uint32_t bin_of_rank(const std::vector<Count>& count, std::size_t& rank) {
+  std::size_t below = 0, bin = 0;
+  while (below + count[bin] <= rank) below += count[bin++];
+  rank -= below;
+  return static_cast<std::uint32_t>(bin);
+}
+
 /// The k-th smallest value of v (0-based, k < v.size(); v is not changed): for values without
 /// NaN, the value std::nth_element would put at position k (the same bits, but for a zero, which
 /// here is −0 when one of the zeros at that rank is −0). Two counting passes over the keys' top 16
@@ -36,21 +49,15 @@ inline double kth_smallest(const std::vector<double>& v, std::size_t k) {
   std::vector<std::uint32_t> count(std::size_t(1) << 16);
   std::vector<std::uint64_t> kept;
   // level 1: the top 16 bits over every value; level 2: the next 16 over the kept ones
-  auto bin_of_rank = [&](std::size_t& rank) {
-    std::size_t below = 0, bin = 0;
-    while (below + count[bin] <= rank) below += count[bin++];
-    rank -= below;
-    return static_cast<std::uint32_t>(bin);
-  };
-  for (double x : v) ++count[order_key(x) >> 48];
-  const std::uint32_t top = bin_of_rank(k);
+  for (double x : v) ++count[top_bin(x)];
+  const std::uint32_t top = bin_of_rank(count, k);
   for (double x : v) {
     const std::uint64_t key = order_key(x);
     if ((key >> 48) == top) kept.push_back(key);
   }
   std::fill(count.begin(), count.end(), 0u);
   for (std::uint64_t key : kept) ++count[(key >> 32) & 0xffff];
-  const std::uint32_t next = bin_of_rank(k);
+  const std::uint32_t next = bin_of_rank(count, k);
   std::size_t m = 0;
   for (std::uint64_t key : kept)
     if (((key >> 32) & 0xffff) == next) kept[m++] = key;
