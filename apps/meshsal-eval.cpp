@@ -59,6 +59,15 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
+/// The mean of the values that are not NaN (NaN when none).
+double mean_of(const std::vector<double>& v) {
+  double s = 0;
+  std::size_t k = 0;
+  for (double x : v)
+    if (!std::isnan(x)) s += x, ++k;
+  return k ? s / double(k) : kNaN;
+}
+
 // ---- maps from files ---------------------------------------------------------------------------
 
 /// The per-vertex `quality` of a PLY's vertex element (which must come first; ascii or binary).
@@ -188,6 +197,11 @@ std::string num(double v, int prec = 4) {
   if (std::isnan(v)) return "undefined";
   char b[32];
   std::snprintf(b, sizeof b, "%.*f", prec, v);
+  return b;
+}
+std::string value_text(double v) {  // a ridge as typed: 42, 1e+09
+  char b[32];
+  std::snprintf(b, sizeof b, "%g", v);
   return b;
 }
 std::string csv_num(double v) {
@@ -508,13 +522,6 @@ void run_cv(const CvInput& in, const CrossValidationOptions& co, const std::stri
   std::vector<std::size_t> all_g(in.gaze.size()), all_f(in.fp.size());
   for (std::size_t i = 0; i < all_g.size(); ++i) all_g[i] = i;
   for (std::size_t i = 0; i < all_f.size(); ++i) all_f[i] = i;
-  auto mean_of = [](const std::vector<double>& v) {
-    double s = 0;
-    std::size_t k = 0;
-    for (double x : v)
-      if (!std::isnan(x)) s += x, ++k;
-    return k ? s / double(k) : kNaN;
-  };
   for (std::size_t c = 0; c < nc; ++c) {
     const CandidateScores& sc = in.scores[c];
     out << "| " << c + 1 << " | `" << in.candidates[c].text << "` | " << num(mean_of(sc.lcc), 3) << " | "
@@ -636,31 +643,121 @@ void run_cv(const CvInput& in, const CrossValidationOptions& co, const std::stri
     });
 }
 
-/// --train-fusion: weights on every mesh (written to `out`), and with `folds` their CV.
-void run_train_fusion(const std::vector<GazeItem>& gaze, const MethodSettings& ms, const EvaluationOptions& eo,
-                      std::size_t folds, double ridge, const std::vector<std::string>& without,
-                      const std::vector<std::pair<std::string, double>>& cue_ridge, const std::string& out) {
+/// What --train-fusion was asked.
+struct TrainRequest {
+  std::size_t folds = 0;       // 0: no cross-validation
+  FusionFit fit;               // --ridge, --train-without, --cue-ridge
+  std::vector<double> choose;  // --choose-cue-ridge: the values the --cue-ridge cues are chosen from
+  FusionChoiceOptions choice;  // --inner-folds, --fp-margin
+  std::string out;
+};
+
+/// The candidates of --choose-cue-ridge: the fit with every --cue-ridge value set to one of them
+/// (or the fit alone).
+std::vector<FusionFit> fit_candidates(const TrainRequest& r) {
+  if (r.choose.empty()) return {r.fit};
+  std::vector<FusionFit> c;
+  for (double v : r.choose) {
+    FusionFit f = r.fit;
+    for (auto& [name, value] : f.cue_ridge) value = v;
+    c.push_back(f);
+  }
+  return c;
+}
+
+std::string cue_ridge_text(const FusionFit& f) {
+  std::string t;
+  for (const auto& [name, value] : f.cue_ridge) t += (t.empty() ? "" : ",") + name + "=" + value_text(value);
+  return t.empty() ? "none" : t;
+}
+
+/// --train-fusion: weights on every mesh (written to `out`), and with `folds` their CV. With
+/// --choose-cue-ridge the cue ridge is chosen by choose_fusion_fit (an inner cross-validation),
+/// on every mesh for the written weights and on each fold's training meshes for the CV, so that
+/// the CV's figures are those of the whole procedure. Feature points (fp, may be empty) are never
+/// fitted on: they enter the choice (eligibility) and are scored.
+void run_train_fusion(const std::vector<GazeItem>& gaze, const std::vector<FeaturePointItem>& fp_items,
+                      const MethodSettings& ms, const EvaluationOptions& eo, const TrainRequest& req) {
   if (ms.method != SaliencyMethod::Meshsal) throw OptionError("--train-fusion fits the meshsal method's fusion");
+  const std::size_t folds = req.folds;
   if (folds == 1 || folds > gaze.size())
     throw OptionError("--folds " + std::to_string(folds) + ": must be between 2 and the " +
                       std::to_string(gaze.size()) + " meshes");
+  if (!req.choose.empty() && req.fit.cue_ridge.empty())
+    throw OptionError("--choose-cue-ridge chooses the values of the --cue-ridge cues: name them with --cue-ridge");
   std::vector<FusionSample> samples;
   for (std::size_t i = 0; i < gaze.size(); ++i) {
     log_info("[" + std::to_string(i + 1) + "/" + std::to_string(gaze.size()) + "] " + gaze[i].name + ": cues");
     samples.push_back(fusion_sample(gaze[i], ms, eo));
   }
-  auto fit = [&](const std::vector<std::size_t>& idx) {
-    std::vector<std::vector<double>> X, y;
-    for (std::size_t i : idx) X.push_back(samples[i].cues), y.push_back(samples[i].ground_truth);
-    return train_fusion(X, y, ridge, without, cue_ridge);
+  std::vector<FeaturePointSample> fps;
+  std::vector<double> lee_pct;  // the reference of the feature-point eligibility
+  if (!fp_items.empty()) {
+    for (std::size_t i = 0; i < fp_items.size(); ++i) {
+      log_info("[" + std::to_string(i + 1) + "/" + std::to_string(fp_items.size()) + "] " + fp_items[i].name + ": cues");
+      fps.push_back(feature_point_sample(fp_items[i], ms, eo));
+    }
+    MethodSettings lee = ms;
+    lee.method = SaliencyMethod::Lee2005, lee.prior.weight = 0.0;
+    for (const auto& r : evaluate_feature_points(fp_items, lee, eo)) lee_pct.push_back(r.scores.percentile);
+  }
+  const std::vector<FusionFit> cands = fit_candidates(req);
+  // the fit chosen on these meshes (the only one without --choose-cue-ridge), and its weights
+  auto chosen_fit = [&](const std::vector<std::size_t>& g, const std::vector<std::size_t>& f, FusionChoice* out) {
+    std::vector<const FusionSample*> gs;
+    for (std::size_t i : g) gs.push_back(&samples[i]);
+    if (cands.size() == 1) return std::make_pair(cands[0], fit_fusion(gs, cands[0]));
+    if (gs.size() < 2) {  // nothing to cross-validate on: the values as typed
+      log_warning("--choose-cue-ridge: a training set of one mesh cannot choose; it takes --cue-ridge as typed");
+      return std::make_pair(req.fit, fit_fusion(gs, req.fit));
+    }
+    std::vector<const FeaturePointSample*> fs;
+    std::vector<double> ref;
+    for (std::size_t j : f) fs.push_back(&fps[j]), ref.push_back(lee_pct[j]);
+    const FusionChoice c = choose_fusion_fit(gs, fs, ref, cands, req.choice);
+    if (out) *out = c;
+    return std::make_pair(cands[c.chosen], fit_fusion(gs, cands[c.chosen]));
   };
-  std::vector<std::size_t> all(samples.size());
+  auto fp_scores = [&](std::size_t j, const std::array<double, kFusionCues>& w) {
+    return feature_point_scores(fused_values(fps[j].cues, w), fps[j].vertices);
+  };
+  std::vector<std::size_t> all(samples.size()), all_fp(fps.size());
   for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
-  const auto w = fit(all);
-  write_fusion_weights(w, out);
-  std::printf("fusion weights fitted on all %zu meshes (written to %s):\n", samples.size(), out.c_str());
+  for (std::size_t j = 0; j < all_fp.size(); ++j) all_fp[j] = j;
+  FusionChoice choice;
+  const auto [fit_all, w] = chosen_fit(all, all_fp, &choice);
+  if (!choice.inner.empty()) {  // a choice was made (not one mesh alone)
+    std::printf("the cue ridge chosen on all %zu meshes by a %zu-fold inner cross-validation%s:\n", samples.size(),
+                std::min(req.choice.inner_folds, samples.size()),
+                fps.empty() ? "" : " (eligible: a held-out feature-point percentile within --fp-margin of the best, Lee 2005's included)");
+    std::printf("\n");
+    std::printf("| cue ridge | inner LCC | inner AUC |%s chosen |\n|---|---|---|%s---|\n",
+                fps.empty() ? "" : " inner FP percentile | inner FP top 20 % | eligible |", fps.empty() ? "" : "---|---|---|");
+    for (std::size_t k = 0; k < cands.size(); ++k) {
+      std::printf("| %s | %s | %s |", value_text(req.choose[k]).c_str(), num(choice.inner[k].lcc, 3).c_str(),
+                  num(choice.inner[k].auc, 3).c_str());
+      if (!fps.empty())
+        std::printf(" %s | %s | %s |", num(choice.inner[k].fp_percentile, 3).c_str(),
+                    num(choice.inner[k].fp_top, 3).c_str(), choice.eligible[k] ? "yes" : "no");
+      std::printf(" %s |\n", k == choice.chosen ? "*" : "");
+    }
+    if (!fps.empty()) std::printf("\n(the best feature-point percentile: %s)\n", num(choice.fp_best, 3).c_str());
+    std::printf("\n");
+  }
+  write_fusion_weights(w, req.out);
+  std::printf("fusion weights fitted on all %zu meshes, cue ridge %s (written to %s):\n", samples.size(),
+              cue_ridge_text(fit_all).c_str(), req.out.c_str());
   const auto& names = fusion_cue_names();
   for (int k = 0; k < kFusionCues; ++k) std::printf("  %-24s %+.4f\n", names[std::size_t(k)], w[std::size_t(k)]);
+  if (!fps.empty()) {
+    double p = 0, t = 0;
+    for (std::size_t j = 0; j < fps.size(); ++j) {
+      const auto sc = fp_scores(j, w);
+      p += sc.percentile / double(fps.size()), t += sc.top_share / double(fps.size());
+    }
+    std::printf("their feature points (never fitted on%s): percentile %s, top-20 %% share %s\n",
+                cands.size() > 1 ? "; they entered the choice of the ridge" : "", num(p, 3).c_str(), num(t, 3).c_str());
+  }
   if (folds == 0) return;
   // the baselines on the same meshes, for the per-fold comparison
   MethodSettings curv = ms, lee = ms;
@@ -668,17 +765,32 @@ void run_train_fusion(const std::vector<GazeItem>& gaze, const MethodSettings& m
   curv.prior.weight = lee.prior.weight = 0.0;
   const auto gc = evaluate_gaze(gaze, curv, eo), gl = evaluate_gaze(gaze, lee, eo);
   const auto fold_of = round_robin_folds(samples.size(), folds);
-  std::vector<double> lcc(samples.size(), kNaN), aucv(samples.size(), kNaN);
-  std::printf("\ncross-validation by mesh, %zu folds (weights fitted on the other folds; held-out means):\n", folds);
-  std::printf("| fold | held-out meshes | fusion LCC | fusion AUC | |H| LCC | |H| AUC | Lee LCC | Lee AUC |\n");
-  std::printf("|---|---|---|---|---|---|---|---|\n");
+  const std::size_t fp_folds = std::min(folds, fps.size());
+  const auto fp_fold_of = fp_folds ? round_robin_folds(fps.size(), fp_folds) : std::vector<std::vector<std::size_t>>();
+  std::vector<double> lcc(samples.size(), kNaN), aucv(samples.size(), kNaN), fpp(fps.size(), kNaN), fpt(fps.size(), kNaN);
+  std::printf("\ncross-validation by mesh, %zu folds (%s on the other folds; held-out means):\n\n", folds,
+              cands.size() > 1 ? "the cue ridge chosen and the weights fitted" : "weights fitted");
+  std::printf("| fold | held-out meshes |%s fusion LCC | fusion AUC | |H| LCC | |H| AUC | Lee LCC | Lee AUC |%s\n",
+              cands.size() > 1 ? " cue ridge |" : "", fps.empty() ? "" : " held-out FP meshes | FP percentile | FP top 20 % |");
+  std::printf("|---|---|%s---|---|---|---|---|---|%s\n", cands.size() > 1 ? "---|" : "", fps.empty() ? "" : "---|---|---|");
   double sum[6] = {0, 0, 0, 0, 0, 0};
   for (std::size_t f = 0; f < fold_of.size(); ++f) {
-    std::vector<std::size_t> train_idx;
+    std::vector<std::size_t> train_idx, fp_train, fp_test;
     for (std::size_t g = 0; g < fold_of.size(); ++g)
       if (g != f) train_idx.insert(train_idx.end(), fold_of[g].begin(), fold_of[g].end());
     std::sort(train_idx.begin(), train_idx.end());
-    const auto wf = fit(train_idx);
+    for (std::size_t g = 0; g < fp_folds; ++g)
+      (g == f ? fp_test : fp_train).insert((g == f ? fp_test : fp_train).end(), fp_fold_of[g].begin(), fp_fold_of[g].end());
+    std::sort(fp_train.begin(), fp_train.end());
+    FusionChoice fc;
+    const auto [fit_f, wf] = chosen_fit(train_idx, fp_train, &fc);
+    if (!fc.inner.empty()) {
+      std::string t = "fold " + std::to_string(f + 1) + ": inner LCC / FP percentile per cue ridge:";
+      for (std::size_t k = 0; k < cands.size(); ++k)
+        t += " " + value_text(req.choose[k]) + " " + num(fc.inner[k].lcc, 3) + "/" + num(fc.inner[k].fp_percentile, 3) +
+             (fc.eligible[k] ? "" : "(x)") + (k == fc.chosen ? "*" : "");
+      log_info(t + "; best FP " + num(fc.fp_best, 3));
+    }
     double m[6] = {0, 0, 0, 0, 0, 0};
     std::string held;
     for (std::size_t i : fold_of[f]) {
@@ -690,10 +802,22 @@ void run_train_fusion(const std::vector<GazeItem>& gaze, const MethodSettings& m
       held += (held.empty() ? "" : " ") + samples[i].name;
     }
     std::printf("| %zu | %s |", f + 1, held.c_str());
+    if (cands.size() > 1) std::printf(" %s |", value_text(fit_f.cue_ridge[0].second).c_str());
     for (int k = 0; k < 6; ++k) std::printf(" %s |", num(m[k], 3).c_str()), sum[k] += m[k] / double(fold_of.size());
+    if (!fps.empty()) {
+      std::string names_fp;
+      std::vector<double> p, t;
+      for (std::size_t j : fp_test) {
+        const auto sc = fp_scores(j, wf);
+        fpp[j] = sc.percentile, fpt[j] = sc.top_share, p.push_back(sc.percentile), t.push_back(sc.top_share);
+        names_fp += (names_fp.empty() ? "" : " ") + fps[j].name;
+      }
+      std::printf(" %s | %s | %s |", names_fp.empty() ? "none" : names_fp.c_str(), num(mean_of(p), 3).c_str(),
+                  num(mean_of(t), 3).c_str());
+    }
     std::printf("\n");
   }
-  std::printf("| mean of the folds | |");
+  std::printf("| mean of the folds | |%s", cands.size() > 1 ? " |" : "");
   for (int k = 0; k < 6; ++k) std::printf(" %s |", num(sum[k], 3).c_str());
   std::printf("\n\nper mesh (held out):\n| mesh | fusion LCC | fusion AUC | |H| LCC | |H| AUC | Lee LCC | Lee AUC |\n|---|---|---|---|---|---|---|\n");
   double pooled[2] = {0, 0};
@@ -705,6 +829,16 @@ void run_train_fusion(const std::vector<GazeItem>& gaze, const MethodSettings& m
   }
   std::printf("\ncross-validated fusion over the %zu held-out meshes: LCC %s, AUC %s\n", samples.size(),
               num(pooled[0], 3).c_str(), num(pooled[1], 3).c_str());
+  if (!fps.empty()) {
+    std::printf("\nfeature points, held out (each mesh scored with the weights of the fold that held it out):\n\n"
+                "| mesh | percentile | top 20 %% | Lee 2005 percentile |\n|---|---|---|---|\n");
+    for (std::size_t j = 0; j < fps.size(); ++j)
+      std::printf("| %s | %s | %s | %s |\n", fps[j].name.c_str(), num(fpp[j], 3).c_str(), num(fpt[j], 3).c_str(),
+                  num(lee_pct[j], 3).c_str());
+    std::printf("\ncross-validated feature points over the %zu held-out meshes: percentile %s, top-20 %% share %s "
+                "(Lee 2005: %s)\n", fps.size(), num(mean_of(fpp), 3).c_str(), num(mean_of(fpt), 3).c_str(),
+                num(mean_of(lee_pct), 3).c_str());
+  }
 }
 
 }  // namespace
@@ -728,6 +862,7 @@ int main(int argc, char** argv) {
   std::string train;
   std::vector<std::string> train_without, cue_ridge_flags;
   double ridge = 1.0;
+  TrainRequest treq;
   cli::CommonOptions common;
   Settings s;
   EvaluationOptions eo;
@@ -781,8 +916,20 @@ int main(int argc, char** argv) {
       ->delimiter(',');
   app.add_option("--cue-ridge", cue_ridge_flags,
                  "--train-fusion: NAME=VALUE, a further ridge on that cue's weight only (the built-in "
-                 "weights: protrusion=70 and coarse_protrusion=70, fusion.h)")
+                 "weights: protrusion and coarse_protrusion, the value chosen by --choose-cue-ridge, "
+                 "fusion.h)")
       ->delimiter(',');
+  app.add_option("--choose-cue-ridge", treq.choose,
+                 "--train-fusion: choose the --cue-ridge cues' value among these (one value for all of "
+                 "them) by an inner cross-validation by mesh, with the feature points' eligibility when "
+                 "--featurepoints is given, on every mesh and within each --folds training set "
+                 "(docs/evaluation.md)")
+      ->delimiter(',')
+      ->check(cli::non_negative());
+  app.add_option("--inner-folds", treq.choice.inner_folds,
+                 "--choose-cue-ridge: folds of the inner cross-validation (at most the training meshes)")
+      ->capture_default_str()
+      ->check(cli::at_least(2));
   add_stage_options(app, s);
   cli::add_common_options(app, common);
   return cli::run(app, argc, argv, [&] {
@@ -793,6 +940,7 @@ int main(int argc, char** argv) {
     if (!featurepoints.empty() != !meshes_dir.empty()) throw OptionError("--featurepoints and --meshes go together");
     if (!train_without.empty() && train.empty()) throw OptionError("--train-without goes with --train-fusion");
     if (!cue_ridge_flags.empty() && train.empty()) throw OptionError("--cue-ridge goes with --train-fusion");
+    if (!treq.choose.empty() && train.empty()) throw OptionError("--choose-cue-ridge goes with --train-fusion");
     std::vector<std::pair<std::string, double>> cue_ridge;
     for (const std::string& f : cue_ridge_flags) {
       const auto eq = f.find('=');
@@ -815,9 +963,15 @@ int main(int argc, char** argv) {
       // Dataset mode shows its per-mesh progress unless --quiet.
       if (!common.quiet && log_level() < LogLevel::Info) set_log_level(LogLevel::Info);
       if (!train.empty()) {
-        if (dataset.empty() || !candidates.empty() || !featurepoints.empty() || eo.diagnose)
-          throw OptionError("--train-fusion takes --dataset (and --folds for its cross-validation), nothing else");
-        run_train_fusion(gaze_dataset(dataset, only), ms, eo, folds, ridge, train_without, cue_ridge, train);
+        if (dataset.empty() || !candidates.empty() || eo.diagnose)
+          throw OptionError("--train-fusion takes --dataset (and --folds for its cross-validation, --featurepoints "
+                            "and --meshes for the feature points), nothing else");
+        treq.folds = folds, treq.out = train;
+        treq.fit.ridge = ridge, treq.fit.held_at_zero = train_without, treq.fit.cue_ridge = cue_ridge;
+        treq.choice.fp_margin = co.fp_margin, treq.choice.metrics = eo.metrics;
+        const auto fp_items = featurepoints.empty() ? std::vector<FeaturePointItem>{}
+                                                    : featurepoint_dataset(featurepoints, meshes_dir);
+        run_train_fusion(gaze_dataset(dataset, only), fp_items, ms, eo, treq);
         return;
       }
       if (cv) {

@@ -219,19 +219,25 @@ emit "(mean AUC breaks a tie); with the feature points, only among the sets whos
 emit "percentile on the training feature-point meshes is within 0.05 of the best (docs/evaluation.md)."
 emit ""
 if [ $quick = 1 ]; then fold_list="2 3"; else fold_list="2 7"; fi
+ridges=14,42,70,100,140,200,400  # the protrusions' further ridge, chosen among these (fusion.h)
 for k in $fold_list; do
   echo "report.sh: the fusion's cross-validation, $k folds" >&2
-  emit "### The default map (the fusion), $k folds: weights refitted on the other folds"
+  emit "### The default map (the fusion), $k folds: the ridge chosen and the weights refitted on the other folds"
   emit ""
   emit "\`meshsal-eval --dataset ../shared/data/gaze --train-fusion W --train-without spread_curvature"
-  emit "--cue-ridge protrusion=70,coarse_protrusion=70 --folds $k\` (meshsal/fusion.h; the weights built"
-  emit "in are the fit on every mesh, with the spread_curvature cue held at 0 and the protrusions'"
-  emit "weights shrunk, so this is the only figure of the default map that counts here)."
+  emit "--cue-ridge protrusion=70,coarse_protrusion=70 --choose-cue-ridge $ridges --featurepoints"
+  emit "../shared/data/featurepoints --meshes ../shared/data/meshes --folds $k\` (meshsal/fusion.h; the"
+  emit "weights built in are this command's fit on every mesh: the spread_curvature cue held at 0, the"
+  emit "protrusions' further ridge chosen by a 7-fold inner cross-validation among $ridges, the largest"
+  emit "held-out gaze LCC among the values whose held-out feature-point percentile is within 0.05 of the"
+  emit "best, Lee 2005's included. Within each fold the same choice is made on the training meshes"
+  emit "alone, so these are the only figures of the default map that count here)."
   emit ""
   # shellcheck disable=SC2086
   while IFS= read -r l; do emit "$l"; done < <("$eval_app" --dataset "$data/gaze" --folds "$k" \
     --train-fusion "$cache/weights-$k.txt" --train-without spread_curvature \
-    --cue-ridge protrusion=70,coarse_protrusion=70 $only --quiet --cache "$cache")
+    --cue-ridge protrusion=70,coarse_protrusion=70 --choose-cue-ridge "$ridges" \
+    --featurepoints "$data/featurepoints" --meshes "$data/meshes" $only --quiet --cache "$cache")
   echo "report.sh: the fusion's cross-validation, $k folds, --preset gaze's weights" >&2
   emit ""
   emit "### --preset gaze (the same cues, the protrusions' weights fitted freely), $k folds"
@@ -252,9 +258,10 @@ for k in $fold_list; do
 done
 emit "### Feature points (../shared/data/featurepoints, 11 PSB meshes)"
 emit ""
-emit "The default map's weights were fitted on the gaze meshes only: on these meshes every row is out"
-emit "of sample (the protrusions' further ridge in the default was chosen so that this figure stays"
-emit "within the protocol's margin of the best, docs/evaluation.md)."
+emit "The default map's weights were fitted on the gaze meshes only; these meshes entered only the"
+emit "choice of the protrusions' further ridge (its eligibility), so the held-out figure of the default"
+emit "is the one of its cross-validation above (each feature-point mesh scored with the ridge and the"
+emit "weights of the fold that held it out); the rows below are the built-in maps."
 emit ""
 for m in "--method meshsal" "--preset gaze" "--preset paper" "--method curvature" "--method lee2005"; do
   echo "report.sh: feature points, $m" >&2

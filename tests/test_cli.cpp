@@ -286,6 +286,8 @@ TEST_CASE("numbers out of range are refused in one sentence a person would write
       {"meshsal-render", in + " " + png + " --range 1 0", "meshsal-render: usage error: --range must be LO HI with LO below HI"},
       {"meshsal-eval", txt + " " + txt + " --positive-fraction 2", "meshsal-eval: usage error: --positive-fraction must be between 0 and 1"},
       {"meshsal-eval", txt + " " + txt + " --train-without spread_curvature", "meshsal-eval: usage error: --train-without goes with --train-fusion"},
+      {"meshsal-eval", txt + " " + txt + " --choose-cue-ridge 14,42", "meshsal-eval: usage error: --choose-cue-ridge goes with --train-fusion"},
+      {"meshsal-eval", txt + " " + txt + " --inner-folds 1", "meshsal-eval: usage error: --inner-folds must be at least 2"},
   };
   for (const auto& [tool, args, line] : cases) {
     INFO(tool + " " + args);

@@ -18,6 +18,7 @@
 #include <fstream>
 #include <functional>
 #include <limits>
+#include <random>
 #include <set>
 
 using namespace meshsal;
@@ -231,6 +232,103 @@ TEST_CASE("cross-validation on a synthetic dataset: the candidate that reproduce
   }
 }
 
+namespace {
+
+// A gaze sample of n vertices: the ground truth random, cue 13 (protrusion) the truth plus a
+// little noise, cue 0 (curvature) the truth plus much more; the other cues 0.
+FusionSample gaze_sample(std::mt19937& rng, std::size_t n) {
+  std::normal_distribution<double> g;
+  FusionSample s;
+  s.cues.assign(n * kFusionCues, 0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double t = g(rng);
+    s.ground_truth.push_back(t);
+    s.cues[i * kFusionCues + 13] = t + 0.1 * g(rng);
+    s.cues[i * kFusionCues + 0] = t + 2.0 * g(rng);
+  }
+  s.areas.assign(n, 1.0);
+  return s;
+}
+
+// A feature-point sample whose points sit where cue 13 is lowest and cue 0 highest.
+FeaturePointSample fp_sample(std::mt19937& rng, std::size_t n, std::size_t points) {
+  std::normal_distribution<double> g;
+  FeaturePointSample s;
+  s.cues.assign(n * kFusionCues, 0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const bool point = i % (n / points) == 0 && s.vertices.size() < points;
+    if (point) s.vertices.push_back(i);
+    s.cues[i * kFusionCues + 13] = point ? -3.0 : g(rng);
+    s.cues[i * kFusionCues + 0] = point ? 3.0 : g(rng);
+  }
+  return s;
+}
+
+}  // namespace
+
+TEST_CASE("choose_fusion_fit: every figure held out, the feature points' eligibility, the least-losing fallback") {
+  std::mt19937 rng(5);
+  std::vector<FusionSample> gaze;
+  for (int m = 0; m < 4; ++m) gaze.push_back(gaze_sample(rng, 300));
+  std::vector<FeaturePointSample> fp;
+  for (int m = 0; m < 3; ++m) fp.push_back(fp_sample(rng, 300, 10));
+  std::vector<const FusionSample*> gp;
+  for (const auto& s : gaze) gp.push_back(&s);
+  std::vector<const FeaturePointSample*> fpp;
+  for (const auto& s : fp) fpp.push_back(&s);
+  // candidate 0 leans on cue 13 (the better gaze cue), candidate 1 shrinks it to nothing
+  FusionFit free_fit, shrunk;
+  free_fit.cue_ridge = {{"protrusion", 0.0}};
+  shrunk.cue_ridge = {{"protrusion", 1e9}};
+  const std::vector<FusionFit> cands{free_fit, shrunk};
+  FusionChoiceOptions o;
+  o.inner_folds = 2;
+
+  // Without feature points the gaze figures decide.
+  const FusionChoice c = choose_fusion_fit(gp, {}, {}, cands, o);
+  CHECK(c.chosen == 0);
+  CHECK(c.eligible == std::vector<char>{1, 1});
+  CHECK(c.inner[0].lcc > c.inner[1].lcc + 0.2);
+  CHECK(std::isnan(c.fp_best));
+  // The means are those of the held-out folds (mesh i in fold i mod 2, fitted on the other fold).
+  for (std::size_t k = 0; k < cands.size(); ++k) {
+    double lcc = 0;
+    for (std::size_t f = 0; f < 2; ++f) {
+      const auto w = fit_fusion({gp[1 - f], gp[3 - f]}, cands[k]);
+      for (std::size_t i : {f, f + 2}) lcc += score(fused_map(gaze[i], w), gaze[i].ground_truth).lcc / 4.0;
+    }
+    CHECK(c.inner[k].lcc == Approx(lcc).epsilon(1e-12));
+  }
+
+  // With them, candidate 0 ranks the points low: it is not eligible, candidate 1 is chosen.
+  const FusionChoice f = choose_fusion_fit(gp, fpp, {}, cands, o);
+  CHECK(f.inner[0].fp_percentile < 0.2);
+  CHECK(f.inner[1].fp_percentile > 0.9);
+  CHECK(f.fp_best == Approx(f.inner[1].fp_percentile));
+  CHECK(f.eligible == std::vector<char>{0, 1});
+  CHECK(f.chosen == 1);
+  // A margin that covers the gap lets the gaze figures decide again.
+  FusionChoiceOptions wide = o;
+  wide.fp_margin = 1.0;
+  CHECK(choose_fusion_fit(gp, fpp, {}, cands, wide).chosen == 0);
+  // A reference above both by more than the margin: neither is eligible, and the one that loses
+  // least (candidate 1) is chosen, not the better gaze fit.
+  FusionChoiceOptions none = o;
+  none.fp_margin = 0.0;
+  const FusionChoice r = choose_fusion_fit(gp, fpp, {1.0, 1.0, 1.0}, cands, none);
+  CHECK(r.fp_best == 1.0);
+  CHECK(r.eligible == std::vector<char>{0, 1});
+  CHECK(r.chosen == 1);
+
+  // Refusals.
+  CHECK_THROWS_AS(choose_fusion_fit(gp, fpp, {}, {}, o), OptionError);
+  CHECK_THROWS_AS(choose_fusion_fit({gp[0]}, fpp, {}, cands, o), OptionError);
+  CHECK_THROWS_AS(choose_fusion_fit(gp, fpp, {0.5}, cands, o), OptionError);
+  FusionChoiceOptions one = o;
+  one.inner_folds = 1;
+  CHECK_THROWS_AS(choose_fusion_fit(gp, fpp, {}, cands, one), OptionError);
+}
+
 TEST_CASE("feature_point_scores: percentile with ties half, top share with the AUC's tie rule") {
   const std::size_t n = 100;
   const std::vector<std::size_t> pts{3, 17, 42, 99};
@@ -386,6 +484,30 @@ TEST_CASE("meshsal-eval --folds --candidates: lines parsed with the stage flags,
   CHECK(err.find("line 3") != std::string::npos);
   CHECK(test::run_command(exe + " --dataset " + dir + " --folds 6 --candidates " + cands + " 2>/dev/null") == 64);
   CHECK(test::run_command(exe + " --dataset " + dir + " --folds 1 --candidates " + cands + " 2>/dev/null") == 64);
+}
+
+TEST_CASE("meshsal-eval --train-fusion --choose-cue-ridge: the choice printed, made again in every fold, and refusals") {
+  const std::string exe = test::app("meshsal-eval");
+  if (!fs::exists(exe)) {
+    WARN("SKIPPED: meshsal-eval is not built");
+    return;
+  }
+  const std::string dir = synthetic_dataset("cv_choose", abs_curvature);
+  const std::string w = (fs::path(test::temp_dir()) / "w_choose.txt").string();
+  const std::string base = exe + " -q --dataset " + dir + " --train-fusion " + w;
+  std::string out;
+  REQUIRE(test::run_command(base + " --cue-ridge protrusion=1,coarse_protrusion=1 --choose-cue-ridge 0,1e9 --folds 5",
+                            &out) == 0);
+  CHECK(out.find("the cue ridge chosen on all 5 meshes by a 5-fold inner cross-validation") != std::string::npos);
+  const bool zero = out.find("| 0 |") != std::string::npos, big = out.find("| 1e+09 |") != std::string::npos;
+  CHECK((zero && big));
+  CHECK(out.find(" | cue ridge | fusion LCC |") != std::string::npos);
+  CHECK(out.find("| 5 | m4 | ") != std::string::npos);
+  CHECK(read_fusion_weights(w).size() == kFusionCues);
+  // The values of the cues it names: without --cue-ridge there is nothing to choose.
+  std::string err;
+  CHECK(test::run_command(base + " --choose-cue-ridge 0,1 2>&1", &err) == 64);
+  CHECK(err.find("name them with --cue-ridge") != std::string::npos);
 }
 
 TEST_CASE("the protocol on ../shared/data: the baselines' feature-point scores and a 2-fold CV") {

@@ -256,33 +256,68 @@ void compute_map(Mesh& mesh, const std::string& mesh_path, const std::string& na
   if (s.prior.weight > 0.0) height_prior(mesh, s.prior);
 }
 
-FusionSample fusion_sample(const GazeItem& item, const MethodSettings& settings, const EvaluationOptions& o) {
+namespace {
+
+// The chain's stages on a mesh (the fusion and the prior left out), into `mesh`; returns the
+// fusion's cues of the input file's vertices (0..n-1, n = source_vertex_count).
+std::vector<double> chain_cues(Mesh& mesh, const std::string& path, const std::string& name,
+                               const MethodSettings& settings, const EvaluationOptions& o) {
   if (settings.method != SaliencyMethod::Meshsal) throw OptionError("the fusion is trained on the meshsal method's cues");
   MethodSettings chain = settings;
   chain.fusion = false;
   chain.prior.weight = 0.0;
+  compute_map(mesh, path, name, chain, o.cache);
+  const std::size_t n = source_vertex_count(mesh);
+  std::vector<double> all = fusion_cues(mesh, settings.fusion_options);
+  all.resize(n * kFusionCues);
+  return all;
+}
+
+}  // namespace
+
+FusionSample fusion_sample(const GazeItem& item, const MethodSettings& settings, const EvaluationOptions& o) {
   Mesh mesh;
-  compute_map(mesh, item.mesh, item.name, chain, o.cache);
   FusionSample s;
   s.name = item.name;
-  s.ground_truth = read_values_txt(item.ground_truth);
+  s.ground_truth = read_values_txt(item.ground_truth);  // a bad file fails before the stages run
+  s.cues = chain_cues(mesh, item.mesh, item.name, settings, o);
   const std::size_t n = source_vertex_count(mesh);
   if (s.ground_truth.size() != n)
     throw InputError(item.name + ": the ground truth has " + std::to_string(s.ground_truth.size()) +
                      " values for " + std::to_string(n) + " vertices");
-  const std::vector<double> all = fusion_cues(mesh, settings.fusion_options);
-  s.cues.assign(all.begin(), all.begin() + static_cast<std::ptrdiff_t>(n * kFusionCues));  // 0..n-1: the file's
   s.areas = vertex_areas(mesh);
   return s;
 }
 
-std::vector<double> fused_map(const FusionSample& sample, const std::array<double, kFusionCues>& w) {
-  const std::size_t n = sample.ground_truth.size();
+std::vector<double> fused_values(const std::vector<double>& cues, const std::array<double, kFusionCues>& w) {
+  const std::size_t n = cues.size() / kFusionCues;
   std::vector<double> m(n, 0.0);
   for (std::size_t i = 0; i < n; ++i)
-    for (int k = 0; k < kFusionCues; ++k) m[i] += w[static_cast<std::size_t>(k)] * sample.cues[i * kFusionCues + static_cast<std::size_t>(k)];
+    for (int k = 0; k < kFusionCues; ++k) m[i] += w[static_cast<std::size_t>(k)] * cues[i * kFusionCues + static_cast<std::size_t>(k)];
   minmax_normalise(m, std::vector<char>(n, 1));
   return m;
+}
+
+std::vector<double> fused_map(const FusionSample& sample, const std::array<double, kFusionCues>& w) {
+  if (sample.cues.size() != sample.ground_truth.size() * kFusionCues)
+    throw InputError(sample.name + ": the cues and the ground truth differ in length");
+  return fused_values(sample.cues, w);
+}
+
+FeaturePointSample feature_point_sample(const FeaturePointItem& item, const MethodSettings& settings,
+                                        const EvaluationOptions& o) {
+  Mesh mesh;
+  FeaturePointSample s;
+  s.name = item.name;
+  s.cues = chain_cues(mesh, item.mesh, item.name, settings, o);
+  const std::size_t n = source_vertex_count(mesh);
+  for (const FeaturePoint& p : read_feature_points(item.points)) {
+    if (p.vertex >= n)
+      throw InputError(item.points + ": vertex " + std::to_string(p.vertex) + " beyond the " + std::to_string(n) +
+                       " vertices of " + item.mesh);
+    s.vertices.push_back(p.vertex);
+  }
+  return s;
 }
 
 namespace {
@@ -607,6 +642,79 @@ CrossValidationResult cross_validate(const std::vector<CandidateScores>& cands, 
                 mean_defined(pooled_top)};
   res.fold_mean = {mean_defined(fold_lcc), mean_defined(fold_auc), mean_defined(fold_pct), mean_defined(fold_top)};
   return res;
+}
+
+std::array<double, kFusionCues> fit_fusion(const std::vector<const FusionSample*>& gaze, const FusionFit& fit) {
+  std::vector<std::vector<double>> X, y;
+  for (const FusionSample* g : gaze) X.push_back(g->cues), y.push_back(g->ground_truth);
+  return train_fusion(X, y, fit.ridge, fit.held_at_zero, fit.cue_ridge);
+}
+
+FusionChoice choose_fusion_fit(const std::vector<const FusionSample*>& gaze,
+                               const std::vector<const FeaturePointSample*>& fp, const std::vector<double>& fp_reference,
+                               const std::vector<FusionFit>& candidates, const FusionChoiceOptions& o) {
+  if (candidates.empty()) throw OptionError("choosing the fusion's fit needs at least one candidate");
+  if (gaze.size() < 2) throw OptionError("choosing the fusion's fit needs at least two gaze meshes");
+  if (o.inner_folds < 2) throw OptionError("choosing the fusion's fit needs at least two inner folds");
+  if (!fp_reference.empty() && fp_reference.size() != fp.size())
+    throw OptionError("the feature-point reference has " + std::to_string(fp_reference.size()) + " values for " +
+                      std::to_string(fp.size()) + " meshes");
+  if (!(o.fp_margin >= 0) || !std::isfinite(o.fp_margin)) throw OptionError("the feature-point margin must be >= 0");
+  const auto gfold = round_robin_folds(gaze.size(), std::min(o.inner_folds, gaze.size()));
+  const std::size_t kf = fp.empty() ? 0 : std::min(gfold.size(), fp.size());  // each scored by one gaze fold's fit
+  const auto ffold = kf ? round_robin_folds(fp.size(), kf) : std::vector<std::vector<std::size_t>>();
+  FusionChoice c;
+  for (const FusionFit& cand : candidates) {
+    std::vector<double> lcc, auc, pct, top;
+    for (std::size_t f = 0; f < gfold.size(); ++f) {
+      std::vector<const FusionSample*> train;
+      for (std::size_t g = 0; g < gfold.size(); ++g)
+        if (g != f)
+          for (std::size_t i : gfold[g]) train.push_back(gaze[i]);
+      const auto w = fit_fusion(train, cand);
+      for (std::size_t i : gfold[f]) {
+        const MetricScores sc = score(fused_map(*gaze[i], w), gaze[i]->ground_truth, nullptr, o.metrics);
+        lcc.push_back(sc.lcc), auc.push_back(sc.auc);
+      }
+      if (f < kf)
+        for (std::size_t j : ffold[f]) {
+          const FeaturePointScores sc = feature_point_scores(fused_values(fp[j]->cues, w), fp[j]->vertices);
+          pct.push_back(sc.percentile), top.push_back(sc.top_share);
+        }
+    }
+    c.inner.push_back({mean_defined(lcc), mean_defined(auc), fp.empty() ? kNaN : mean_defined(pct),
+                       fp.empty() ? kNaN : mean_defined(top)});
+  }
+  c.fp_best = kNaN;
+  if (!fp.empty()) {
+    for (const SetMeans& m : c.inner)
+      if (greater(m.fp_percentile, c.fp_best)) c.fp_best = m.fp_percentile;
+    if (!fp_reference.empty()) {
+      const double ref = mean_defined(fp_reference);
+      if (greater(ref, c.fp_best)) c.fp_best = ref;
+    }
+  }
+  c.eligible.assign(candidates.size(), 1);
+  if (!std::isnan(c.fp_best))
+    for (std::size_t k = 0; k < candidates.size(); ++k)
+      c.eligible[k] = !std::isnan(c.inner[k].fp_percentile) && c.inner[k].fp_percentile >= c.fp_best - o.fp_margin;
+  if (std::find(c.eligible.begin(), c.eligible.end(), 1) == c.eligible.end()) {  // all lose: the one that loses least
+    std::size_t least = 0;
+    for (std::size_t k = 1; k < candidates.size(); ++k)
+      if (greater(c.inner[k].fp_percentile, c.inner[least].fp_percentile)) least = k;
+    c.eligible[least] = 1;
+  }
+  bool any = false;
+  for (std::size_t k = 0; k < candidates.size(); ++k) {
+    if (!c.eligible[k]) continue;
+    if (!any) {
+      c.chosen = k, any = true;
+      continue;
+    }
+    const SetMeans &a = c.inner[k], &b = c.inner[c.chosen];
+    if (greater(a.lcc, b.lcc) || (a.lcc == b.lcc && greater(a.auc, b.auc))) c.chosen = k;
+  }
+  return c;
 }
 
 }  // namespace meshsal

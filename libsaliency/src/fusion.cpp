@@ -584,14 +584,16 @@ int fusion_cue_index(const std::string& name) {
 
 std::array<double, kFusionCues> default_fusion_weights() {
   // `meshsal-eval --dataset ../shared/data/gaze --train-fusion weights.txt --train-without
-  // spread_curvature --cue-ridge protrusion=70,coarse_protrusion=70` (ridge 1, the default;
-  // docs/evaluation.md), 2026-12-18. spread_curvature stays at 0 and the protrusions' weights are
-  // shrunk: fitted freely, they raise the gaze figures and lower the feature points' below what the
-  // protocol accepts (docs/evaluation.md), so it does not choose them.
-  return {0.0583925, 0.0564203, -0.0573154, -0.0179354,
-          0.0296708, -0.0386576, -0.0357158, -0.0698939,
-          0.0317688, 0.00345752, 0.0300549, 0.123893,
-          0, 0.0256406, 0.0231643};
+  // spread_curvature --cue-ridge protrusion=70,coarse_protrusion=70 --choose-cue-ridge
+  // 14,42,70,100,140,200,400 --featurepoints ../shared/data/featurepoints --meshes
+  // ../shared/data/meshes` (ridge 1, the default; docs/evaluation.md), 2026-12-18. spread_curvature
+  // stays at 0, and the protrusions' further ridge is the one the protocol chooses (42): the
+  // largest held-out gaze LCC among the ridges whose held-out feature-point percentile is within
+  // 0.05 of the best (Lee 2005's); fitted freely, the protrusions lower the feature points' below that.
+  return {0.0573796, 0.0533021, -0.0561601, -0.0178443,
+          0.0275605, -0.0348114, -0.0360149, -0.0696705,
+          0.0286217, 0.00244374, 0.0270162, 0.121448,
+          0, 0.0374281, 0.0334961};
 }
 
 std::array<double, kFusionCues> gaze_fusion_weights() {

@@ -269,4 +269,59 @@ struct CrossValidationResult {
 CrossValidationResult cross_validate(const std::vector<CandidateScores>& candidates,
                                      const CrossValidationOptions& options = {});
 
+// ---- choosing how to fit the fusion ------------------------------------------------------------
+
+/// The fusion's cues on a feature-point mesh (fusion_cues, rows in the input file's vertex
+/// order, as fusion_sample) and its points' vertices, for choosing how to fit the fusion.
+struct FeaturePointSample {
+  std::string name;
+  std::vector<double> cues;            ///< n × kFusionCues
+  std::vector<std::size_t> vertices;   ///< the points' vertices (0-based, the input file's)
+};
+FeaturePointSample feature_point_sample(const FeaturePointItem& item, const MethodSettings& settings,
+                                        const EvaluationOptions& options = {});
+
+/// The fused map of a cue matrix (n × kFusionCues) under `weights`, min-max normalised.
+std::vector<double> fused_values(const std::vector<double>& cues, const std::array<double, kFusionCues>& weights);
+
+/// How the fusion's weights are fitted: train_fusion's arguments.
+struct FusionFit {
+  double ridge = 1.0;
+  std::vector<std::string> held_at_zero;
+  std::vector<std::pair<std::string, double>> cue_ridge;
+};
+
+/// train_fusion on these gaze samples.
+std::array<double, kFusionCues> fit_fusion(const std::vector<const FusionSample*>& gaze, const FusionFit& fit);
+
+struct FusionChoiceOptions {
+  std::size_t inner_folds = 7;  ///< the inner cross-validation's folds (at most the gaze meshes)
+  double fp_margin = 0.05;      ///< the feature-point eligibility margin (CrossValidationOptions)
+  MetricOptions metrics;
+};
+
+struct FusionChoice {
+  std::size_t chosen = 0;
+  std::vector<SetMeans> inner;  ///< per candidate, its inner cross-validation's held-out means
+  std::vector<char> eligible;   ///< per candidate
+  double fp_best = 0.0;         ///< the best held-out feature-point percentile, the reference's included (NaN: none)
+};
+
+/// Chooses one of `candidates` the way cross_validate chooses an option set, with every figure
+/// held out: the gaze samples go round robin (in the given order) into min(inner_folds, their
+/// count) folds, the feature-point samples likewise into as many folds as that, at most their count; for each
+/// inner fold the weights are fitted on the other folds' gaze samples and score that fold's gaze
+/// and feature-point samples. A candidate is eligible when its mean held-out feature-point
+/// percentile is at least the best one's minus fp_margin, the best taken over the candidates and
+/// `fp_reference` (per feature-point sample, a reference map's percentile, e.g. Lee 2005's; empty:
+/// none); among the eligible, the largest mean LCC, then the largest mean AUC, then the first.
+/// Without feature-point samples every candidate is eligible; when none is (all lose to the
+/// reference), the one with the best percentile is. Means are pooled over the held-out
+/// meshes (NaN left out). OptionError for no candidate, fewer than two gaze samples or
+/// inner_folds < 2, a reference of the wrong length.
+FusionChoice choose_fusion_fit(const std::vector<const FusionSample*>& gaze,
+                               const std::vector<const FeaturePointSample*>& feature_points,
+                               const std::vector<double>& fp_reference, const std::vector<FusionFit>& candidates,
+                               const FusionChoiceOptions& options = {});
+
 }  // namespace meshsal

@@ -32,8 +32,9 @@
 // Weights come from `meshsal-eval --dataset DIR --train-fusion FILE` (ridge least squares of the
 // per-mesh z-scored fixation time on the z-scored cues, every dev mesh weighted alike); the
 // defaults are that command's output on ../shared/data/gaze with `--train-without
-// spread_curvature` (docs/evaluation.md says how they score under cross-validation, with the
-// weights retrained on each fold).
+// spread_curvature`, the protrusions' further ridge chosen by `--choose-cue-ridge` with the
+// feature points (default_fusion_weights; docs/evaluation.md says how they score under
+// cross-validation, with the ridge chosen and the weights retrained on each fold).
 //
 // Meshes with more than `coarse_max_vertices` vertices get the coarse descriptors at about
 // `coarse_samples` of them, every k-th vertex by index (so the same vertices for a rotated copy),
@@ -99,7 +100,10 @@ const std::array<const char*, kFusionCues>& fusion_cue_names();
 int fusion_cue_index(const std::string& name);
 
 /// The weights trained on the dev gaze set (see above), the protrusions' weights shrunk by a
-/// further ridge of 70 each (`--cue-ridge`), so that the feature points keep their score.
+/// further ridge (`--cue-ridge`) of 42 each, the value the protocol chooses among 14–400 by an
+/// inner cross-validation (`--choose-cue-ridge`: the best held-out gaze LCC among the values
+/// whose held-out feature-point percentile is within 0.05 of the best), so that the feature
+/// points keep their score.
 std::array<double, kFusionCues> default_fusion_weights();
 /// The same fit without the further ridge (`--preset gaze`): the best held-out agreement with
 /// gaze, and lower feature-point figures (docs/evaluation.md).
