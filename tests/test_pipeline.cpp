@@ -89,7 +89,7 @@ TEST_CASE("a rotated, translated, scaled copy gets the same map") {
 TEST_CASE("the default (fused) map of real meshes does not depend on the file's axes") {
   // rotation, translation and uniform scale; the patches differ slightly between the copies
   // (Ncut and patch growth round differently), which the fusion's smoothing of its patch cues
-  // absorbs: measured 0.995 (hand) and 0.999 (bird)
+  // absorbs: measured 0.996 (hand) and 0.999 (bird) with the weights of session 17
   for (const char* name : {"psb_241_bird.off", "psb_181_hand.off"}) {
     const std::string path = test::shared_mesh(name);
     MESHSAL_REQUIRE_DATA(path);
