@@ -28,7 +28,7 @@ endfunction()
 meshsal_add_test(io core export)
 meshsal_add_test(om_reader core segment saliency smooth)
 meshsal_add_test(readers core)   # includes the internal libsaliency/src/readers.h
-meshsal_add_test(describe describe)
+meshsal_add_test(describe describe baselines)
 meshsal_add_test(segment segment describe)
 meshsal_add_test(render render)
 meshsal_add_test(saliency saliency)

@@ -2,7 +2,9 @@
 #include "helpers.h"
 
 #include "../libsaliency/src/compact.h"
+#include "../libsaliency/src/given_normals.h"
 
+#include <meshsal/baselines.h>
 #include <meshsal/describe.h>
 #include <meshsal/error.h>
 #include <meshsal/geometry.h>
@@ -490,4 +492,23 @@ TEST_CASE("compaction keeps the passing elements in order, at every length and o
       CHECK(std::equal(expect.begin(), expect.end(), ref.begin()));
       CHECK(out[n] == -7);  // nothing written past n
     }
+}
+
+TEST_CASE("the variants that take the vertex normals give the public functions' bits") {
+  Mesh m;
+  read_mesh(bundled_mesh(), m);
+  const std::vector<Vec3> n = vertex_normals(m);
+  DescribeOptions o;
+  o.radius = 0.06;  // the fusion's coarse scale
+  std::vector<unsigned char> only(m.n_vertices(), 0);
+  for (std::size_t i = 0; i < only.size(); i += 7) only[i] = 1;
+  CHECK(detail::zernike_descriptors_of(m, o, only, n) == zernike_descriptors_of(m, o, only));
+  std::size_t a = 0, b = 0;
+  o.share_spacing = 3;
+  CHECK(detail::zernike_descriptors(m, o, &a, n) == zernike_descriptors(m, o, nullptr, nullptr, &b));
+  CHECK(a == b);
+  CHECK(detail::mean_curvature(m, n) == mean_curvature(m));
+  // normals of another mesh are a programming error, not a result
+  CHECK_THROWS_AS(detail::mean_curvature(m, std::vector<Vec3>(3)), std::logic_error);
+  CHECK_THROWS_AS(detail::zernike_descriptors_of(m, o, only, std::vector<Vec3>(3)), std::logic_error);
 }

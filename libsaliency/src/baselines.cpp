@@ -4,12 +4,14 @@
 #include <meshsal/log.h>
 #include <meshsal/properties.h>
 
+#include "given_normals.h"
 #include "spatial.h"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 
 namespace meshsal {
@@ -86,8 +88,11 @@ double mean_abs(const std::vector<double>& h, const std::vector<char>& active) {
 
 }  // namespace
 
-std::vector<double> mean_curvature(const Mesh& mesh) {
+std::vector<double> mean_curvature(const Mesh& mesh) { return detail::mean_curvature(mesh, vertex_normals(mesh)); }
+
+std::vector<double> detail::mean_curvature(const Mesh& mesh, const std::vector<Vec3>& normals) {
   const std::size_t n = mesh.n_vertices();
+  if (normals.size() != n) throw std::logic_error("mean_curvature: normals of another mesh");
   std::vector<Vec3> K(n, Vec3(0, 0, 0));
   std::vector<double> area(n, 0.0);
   for (auto f : mesh.faces()) {
@@ -120,7 +125,6 @@ std::vector<double> mean_curvature(const Mesh& mesh) {
       area[static_cast<std::size_t>(idx[k])] += ak;
     }
   }
-  const std::vector<Vec3> normals = vertex_normals(mesh);
   std::vector<double> H(n, 0.0);
   for (std::size_t i = 0; i < n; ++i) {
     if (!(area[i] > 0.0)) continue;

@@ -5,6 +5,7 @@
 #include <meshsal/properties.h>
 
 #include "compact.h"
+#include "given_normals.h"
 #include "simd.h"
 #include "spatial.h"
 
@@ -15,6 +16,7 @@
 #include <cstdint>
 #include <limits>
 #include <sstream>
+#include <stdexcept>
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -992,7 +994,7 @@ namespace {
 // `rows` rows.
 std::vector<float> descriptor_rows(const Mesh& mesh, const DescribeOptions& opt, double* radius_used,
                                    const std::vector<unsigned char>* only, const std::vector<std::ptrdiff_t>* row,
-                                   std::size_t rows, std::size_t* samples) {
+                                   std::size_t rows, std::size_t* samples, const std::vector<Vec3>* given_normals) {
   check_options(opt);
   if (mesh.n_faces() == 0) throw InputError("describe: the mesh has no faces");
   const std::size_t nv = mesh.n_vertices(), nf = mesh.n_faces();
@@ -1007,7 +1009,10 @@ std::vector<float> descriptor_rows(const Mesh& mesh, const DescribeOptions& opt,
   const std::vector<int> large = opt.include_large_faces ? large_faces(pts, tris, r) : std::vector<int>();
   const detail::TriangleBVH bvh(pts, tris, large);
   const detail::PointGrid grid(pts, 0.25 * r);
-  const std::vector<Vec3> normals = vertex_normals(mesh);
+  if (given_normals && given_normals->size() != nv) throw std::logic_error("describe: normals of another mesh");
+  std::vector<Vec3> own_normals;
+  if (!given_normals) own_normals = vertex_normals(mesh);
+  const std::vector<Vec3>& normals = given_normals ? *given_normals : own_normals;
   // sharing: the samples are the vertices `only` wants; the others' rows are copied at the end
   std::vector<int> rep;
   std::vector<unsigned char> sample_flags;
@@ -1065,17 +1070,37 @@ std::vector<float> descriptor_rows(const Mesh& mesh, const DescribeOptions& opt,
 std::vector<float> zernike_descriptors(const Mesh& mesh, const DescribeOptions& opt,
                                        double* radius_used, const std::vector<unsigned char>* only,
                                        std::size_t* samples) {
-  return descriptor_rows(mesh, opt, radius_used, only, nullptr, mesh.n_vertices(), samples);
+  return descriptor_rows(mesh, opt, radius_used, only, nullptr, mesh.n_vertices(), samples, nullptr);
 }
 
-std::vector<float> zernike_descriptors_of(const Mesh& mesh, const DescribeOptions& opt,
-                                          const std::vector<unsigned char>& only) {
+namespace {
+
+std::vector<float> rows_of(const Mesh& mesh, const DescribeOptions& opt, const std::vector<unsigned char>& only,
+                           const std::vector<Vec3>* normals) {
   if (only.size() != mesh.n_vertices()) throw OptionError("describe: the vertex selection has the wrong length");
   std::vector<std::ptrdiff_t> row(only.size(), -1);
   std::size_t rows = 0;
   for (std::size_t i = 0; i < only.size(); ++i)
     if (only[i]) row[i] = static_cast<std::ptrdiff_t>(rows++);
-  return descriptor_rows(mesh, opt, nullptr, &only, &row, rows, nullptr);
+  return descriptor_rows(mesh, opt, nullptr, &only, &row, rows, nullptr, normals);
+}
+
+}  // namespace
+
+std::vector<float> zernike_descriptors_of(const Mesh& mesh, const DescribeOptions& opt,
+                                          const std::vector<unsigned char>& only) {
+  return rows_of(mesh, opt, only, nullptr);
+}
+
+std::vector<float> detail::zernike_descriptors(const Mesh& mesh, const DescribeOptions& opt, std::size_t* samples,
+                                               const std::vector<Vec3>& normals) {
+  return descriptor_rows(mesh, opt, nullptr, nullptr, nullptr, mesh.n_vertices(), samples, &normals);
+}
+
+std::vector<float> detail::zernike_descriptors_of(const Mesh& mesh, const DescribeOptions& opt,
+                                                  const std::vector<unsigned char>& only,
+                                                  const std::vector<Vec3>& normals) {
+  return rows_of(mesh, opt, only, &normals);
 }
 
 double describe(Mesh& mesh, const DescribeOptions& opt) {

@@ -10,6 +10,7 @@
 #include <meshsal/validate.h>
 
 #include "fastmath.h"
+#include "given_normals.h"
 #include "kernels.h"
 #include "select.h"
 #include "simd.h"
@@ -342,8 +343,8 @@ std::vector<int> nearest_sample(const Mesh& mesh, const std::vector<unsigned cha
 // The field keeps the computed rows only, and a zero row for the vertices that get none.
 // `owner` (when not null) gets the vertex whose descriptor each row is (−1 for the zero row), or
 // stays empty when every vertex has its own row.
-Field coarse_descriptors(const Mesh& mesh, const FusionOptions& o, std::size_t* samples,
-                         std::vector<int>* owner = nullptr) {
+Field coarse_descriptors(const Mesh& mesh, const FusionOptions& o, const std::vector<Vec3>& normals,
+                         std::size_t* samples, std::vector<int>* owner = nullptr) {
   DescribeOptions d;
   d.radius = o.coarse_radius;
   const std::size_t nv = mesh.n_vertices();
@@ -351,13 +352,13 @@ Field coarse_descriptors(const Mesh& mesh, const FusionOptions& o, std::size_t* 
   f.d = static_cast<std::size_t>(zernike_count(d.order));
   if (nv <= o.coarse_max_vertices) {
     d.share_spacing = o.coarse_share_spacing;
-    f.rows = zernike_descriptors(mesh, d, nullptr, nullptr, samples);
+    f.rows = detail::zernike_descriptors(mesh, d, samples, normals);
     return f;
   }
   const std::size_t stride = (nv + o.coarse_samples - 1) / o.coarse_samples;
   std::vector<unsigned char> only(nv, 0);
   for (std::size_t i = 0; i < nv; i += stride) only[i] = 1;
-  std::vector<float> z = zernike_descriptors_of(mesh, d, only);
+  std::vector<float> z = detail::zernike_descriptors_of(mesh, d, only, normals);
   const std::vector<int> from = nearest_sample(mesh, only);
   *samples = 0;
   for (unsigned char flag : only) *samples += flag;
@@ -370,7 +371,7 @@ Field coarse_descriptors(const Mesh& mesh, const FusionOptions& o, std::size_t* 
   for (std::size_t i = 0; i < nv; ++i)
     if (from[i] < 0 && active[i]) rest[i] = 1, ++n_rest;
   if (n_rest > 0) {
-    const std::vector<float> zr = zernike_descriptors_of(mesh, d, rest);
+    const std::vector<float> zr = detail::zernike_descriptors_of(mesh, d, rest, normals);
     z.insert(z.end(), zr.begin(), zr.end());
   }
   const std::size_t zero_row = *samples + n_rest;
@@ -682,14 +683,15 @@ RawCues raw_cues(const Mesh& mesh, const FusionOptions& o) {
   if (n_patches == 0) throw InputError("fusion: meshsal.patch holds no patch");
   rc.vertex_steps = smoothing_iterations(double(in_patch) / double(n_patches), 1.0);
   const std::vector<double> area = corner_areas(mesh);
+  const std::vector<Vec3> normals = vertex_normals(mesh);  // once, for the coarse descriptors, the protrusions and |H|
   const auto ring2 = patch_rings(mesh, patch, n_patches, rc.ring1);
   // the coarse field holds its samples' rows only; the fine one points into meshsal.zernike
   std::vector<int> owner;  // the vertex of each coarse row, when they are shared
   {
-    const Field coarse = coarse_descriptors(mesh, o, &rc.coarse_samples, &owner);
+    const Field coarse = coarse_descriptors(mesh, o, normals, &rc.coarse_samples, &owner);
     rc.coarse = scale_cues(coarse, patch, n_patches, area, active, ring2);
     const double scale = mesh_scale(mesh);
-    const SurfaceSamples g{active, vertex_normals(mesh), area, orientation_sign(mesh)};
+    const SurfaceSamples g{active, normals, area, orientation_sign(mesh)};
     constexpr std::size_t kPoints = 100000;  // protrusion()'s default
     rc.protrusion = protrusion_of(mesh, g, o.protrusion_radius * scale, nullptr, kPoints);
     if (owner.empty()) {
@@ -724,7 +726,7 @@ RawCues raw_cues(const Mesh& mesh, const FusionOptions& o) {
     rc.chain[i] = mesh.property(hs, v), rc.foreground[i] = mesh.property(hf, v);
   }
 
-  const std::vector<double> H = mean_curvature(mesh);
+  const std::vector<double> H = detail::mean_curvature(mesh, normals);
   std::vector<double>& absH = rc.abs_h;
   absH.resize(nv);
   for (std::size_t i = 0; i < nv; ++i) absH[i] = std::abs(H[i]);
