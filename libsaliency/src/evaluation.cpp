@@ -309,9 +309,10 @@ FeaturePointSample feature_point_sample(const FeaturePointItem& item, const Meth
   Mesh mesh;
   FeaturePointSample s;
   s.name = item.name;
+  const std::vector<FeaturePoint> points = read_feature_points(item.points);  // a bad file fails first
   s.cues = chain_cues(mesh, item.mesh, item.name, settings, o);
   const std::size_t n = source_vertex_count(mesh);
-  for (const FeaturePoint& p : read_feature_points(item.points)) {
+  for (const FeaturePoint& p : points) {
     if (p.vertex >= n)
       throw InputError(item.points + ": vertex " + std::to_string(p.vertex) + " beyond the " + std::to_string(n) +
                        " vertices of " + item.mesh);
