@@ -64,6 +64,42 @@ bool greater(double a, double b) {
   return a > b;
 }
 
+/// The largest feature-point percentile of the sets (NaN when none is defined).
+double best_fp_percentile(const std::vector<SetMeans>& sets) {
+  double best = kNaN;
+  for (const SetMeans& m : sets)
+    if (greater(m.fp_percentile, best)) best = m.fp_percentile;
+  return best;
+}
+
+/// The protocol's eligibility: a set whose feature-point percentile is within `margin` of `best`
+/// (every set when `best` is NaN: no criterion).
+std::vector<char> eligible_within(const std::vector<SetMeans>& sets, double best, double margin) {
+  std::vector<char> e(sets.size(), 1);
+  if (!std::isnan(best))
+    for (std::size_t c = 0; c < sets.size(); ++c)
+      e[c] = !std::isnan(sets[c].fp_percentile) && sets[c].fp_percentile >= best - margin;
+  return e;
+}
+
+/// The protocol's choice among the eligible sets: the largest mean LCC, then the largest mean
+/// AUC, then the first (0 when none is eligible).
+std::size_t choose_among(const std::vector<SetMeans>& sets, const std::vector<char>& eligible) {
+  std::size_t chosen = 0;
+  bool any = false;
+  for (std::size_t c = 0; c < sets.size(); ++c) {
+    if (!eligible[c]) continue;
+    if (!any) {
+      chosen = c, any = true;
+      continue;
+    }
+    const SetMeans &a = sets[c], &b = sets[chosen];
+    const bool lcc_tie = a.lcc == b.lcc || (std::isnan(a.lcc) && std::isnan(b.lcc));
+    if (greater(a.lcc, b.lcc) || (lcc_tie && greater(a.auc, b.auc))) chosen = c;
+  }
+  return chosen;
+}
+
 /// Diagnostic maps of the meshsal pipeline (per input vertex), for `--diagnose`.
 std::vector<std::pair<std::string, std::vector<double>>> diagnostic_maps(const Mesh& mesh,
                                                                          const std::vector<double>& gt,
@@ -609,28 +645,9 @@ CrossValidationResult cross_validate(const std::vector<CandidateScores>& cands, 
                              mean_at(c.fp_top, cf.fp_test)});
     }
     // Eligibility by the feature points' mean percentile on the training feature-point meshes.
-    cf.eligible.assign(cands.size(), 1);
-    if (nfp && !cf.fp_train.empty()) {
-      double best = kNaN;
-      for (auto& t : cf.train)
-        if (greater(t.fp_percentile, best)) best = t.fp_percentile;
-      if (!std::isnan(best))
-        for (std::size_t c = 0; c < cands.size(); ++c)
-          cf.eligible[c] = !std::isnan(cf.train[c].fp_percentile) && cf.train[c].fp_percentile >= best - o.fp_margin;
-    }
-    // Among the eligible: the largest mean LCC, then the largest mean AUC, then the first.
-    bool any = false;
-    for (std::size_t c = 0; c < cands.size(); ++c) {
-      if (!cf.eligible[c]) continue;
-      if (!any) {
-        cf.chosen = c, any = true;
-        continue;
-      }
-      const SetMeans& a = cf.train[c];
-      const SetMeans& b = cf.train[cf.chosen];
-      const bool lcc_tie = a.lcc == b.lcc || (std::isnan(a.lcc) && std::isnan(b.lcc));
-      if (greater(a.lcc, b.lcc) || (lcc_tie && greater(a.auc, b.auc))) cf.chosen = c;
-    }
+    const double best = nfp && !cf.fp_train.empty() ? best_fp_percentile(cf.train) : kNaN;
+    cf.eligible = eligible_within(cf.train, best, o.fp_margin);
+    cf.chosen = choose_among(cf.train, cf.eligible);
     const CandidateScores& ch = cands[cf.chosen];
     for (std::size_t i : cf.test) pooled_lcc.push_back(ch.lcc[i]), pooled_auc.push_back(ch.auc[i]);
     for (std::size_t i : cf.fp_test) pooled_pct.push_back(ch.fp_percentile[i]), pooled_top.push_back(ch.fp_top[i]);
@@ -646,9 +663,12 @@ CrossValidationResult cross_validate(const std::vector<CandidateScores>& cands, 
 }
 
 std::array<double, kFusionCues> fit_fusion(const std::vector<const FusionSample*>& gaze, const FusionFit& fit) {
-  std::vector<std::vector<double>> X, y;
-  for (const FusionSample* g : gaze) X.push_back(g->cues), y.push_back(g->ground_truth);
-  return train_fusion(X, y, fit.ridge, fit.held_at_zero, fit.cue_ridge);
+  if (gaze.empty()) throw InputError("train_fusion: one cue matrix per ground truth needed");
+  std::vector<FusionNormalEquations> ne;  // train_fusion without copying the cue matrices
+  for (const FusionSample* g : gaze) ne.push_back(fusion_normal_equations(g->cues, g->ground_truth));
+  std::vector<const FusionNormalEquations*> p;
+  for (const auto& e : ne) p.push_back(&e);
+  return solve_fusion(p, fit.ridge, fit.held_at_zero, fit.cue_ridge);
 }
 
 FusionChoice choose_fusion_fit(const std::vector<const FusionSample*>& gaze,
@@ -664,15 +684,18 @@ FusionChoice choose_fusion_fit(const std::vector<const FusionSample*>& gaze,
   const auto gfold = round_robin_folds(gaze.size(), std::min(o.inner_folds, gaze.size()));
   const std::size_t kf = fp.empty() ? 0 : std::min(gfold.size(), fp.size());  // each scored by one gaze fold's fit
   const auto ffold = kf ? round_robin_folds(fp.size(), kf) : std::vector<std::vector<std::size_t>>();
+  // each mesh's normal equations once; every candidate and fold sums its training meshes' (in order)
+  std::vector<FusionNormalEquations> ne;
+  for (const FusionSample* g : gaze) ne.push_back(fusion_normal_equations(g->cues, g->ground_truth));
   FusionChoice c;
   for (const FusionFit& cand : candidates) {
     std::vector<double> lcc, auc, pct, top;
     for (std::size_t f = 0; f < gfold.size(); ++f) {
-      std::vector<const FusionSample*> train;
+      std::vector<const FusionNormalEquations*> train;  // the other folds' meshes, fold by fold
       for (std::size_t g = 0; g < gfold.size(); ++g)
         if (g != f)
-          for (std::size_t i : gfold[g]) train.push_back(gaze[i]);
-      const auto w = fit_fusion(train, cand);
+          for (std::size_t i : gfold[g]) train.push_back(&ne[i]);
+      const auto w = solve_fusion(train, cand.ridge, cand.held_at_zero, cand.cue_ridge);
       for (std::size_t i : gfold[f]) {
         const MetricScores sc = score(fused_map(*gaze[i], w), gaze[i]->ground_truth, nullptr, o.metrics);
         lcc.push_back(sc.lcc), auc.push_back(sc.auc);
@@ -688,33 +711,17 @@ FusionChoice choose_fusion_fit(const std::vector<const FusionSample*>& gaze,
   }
   c.fp_best = kNaN;
   if (!fp.empty()) {
-    for (const SetMeans& m : c.inner)
-      if (greater(m.fp_percentile, c.fp_best)) c.fp_best = m.fp_percentile;
-    if (!fp_reference.empty()) {
-      const double ref = mean_defined(fp_reference);
-      if (greater(ref, c.fp_best)) c.fp_best = ref;
-    }
+    c.fp_best = best_fp_percentile(c.inner);
+    if (!fp_reference.empty() && greater(mean_defined(fp_reference), c.fp_best)) c.fp_best = mean_defined(fp_reference);
   }
-  c.eligible.assign(candidates.size(), 1);
-  if (!std::isnan(c.fp_best))
-    for (std::size_t k = 0; k < candidates.size(); ++k)
-      c.eligible[k] = !std::isnan(c.inner[k].fp_percentile) && c.inner[k].fp_percentile >= c.fp_best - o.fp_margin;
+  c.eligible = eligible_within(c.inner, c.fp_best, o.fp_margin);
   if (std::find(c.eligible.begin(), c.eligible.end(), 1) == c.eligible.end()) {  // all lose: the one that loses least
     std::size_t least = 0;
     for (std::size_t k = 1; k < candidates.size(); ++k)
       if (greater(c.inner[k].fp_percentile, c.inner[least].fp_percentile)) least = k;
     c.eligible[least] = 1;
   }
-  bool any = false;
-  for (std::size_t k = 0; k < candidates.size(); ++k) {
-    if (!c.eligible[k]) continue;
-    if (!any) {
-      c.chosen = k, any = true;
-      continue;
-    }
-    const SetMeans &a = c.inner[k], &b = c.inner[c.chosen];
-    if (greater(a.lcc, b.lcc) || (a.lcc == b.lcc && greater(a.auc, b.auc))) c.chosen = k;
-  }
+  c.chosen = choose_among(c.inner, c.eligible);
   return c;
 }
 

@@ -855,63 +855,100 @@ FusionResult fuse(Mesh& mesh, const FusionOptions& o) {
   return res;
 }
 
-std::array<double, kFusionCues> train_fusion(const std::vector<std::vector<double>>& cues,
-                                             const std::vector<std::vector<double>>& target, double ridge,
-                                             const std::vector<std::string>& held_at_zero,
-                                             const std::vector<std::pair<std::string, double>>& cue_ridge) {
-  if (cues.size() != target.size() || cues.empty()) throw InputError("train_fusion: one cue matrix per ground truth needed");
-  if (!(ridge >= 0) || !std::isfinite(ridge)) throw OptionError("train_fusion: the ridge must be >= 0");
+FusionNormalEquations fusion_normal_equations(const std::vector<double>& X, const std::vector<double>& g) {
+  if (X.size() != g.size() * kFusionCues) throw InputError("train_fusion: cues and ground truth differ in length");
+  constexpr int n = kFusionCues + 1;  // + intercept
+  FusionNormalEquations e;
+  e.a.assign(std::size_t(n) * n, 0.0), e.b.assign(n, 0.0);
+  double sum = 0, cnt = 0;
+  for (double v : g)
+    if (std::isfinite(v)) sum += v, cnt += 1;
+  if (cnt < 2) return e;
+  const double mean = sum / cnt;
+  double var = 0;
+  for (double v : g)
+    if (std::isfinite(v)) var += (v - mean) * (v - mean);
+  const double sd = std::sqrt(var / cnt);
+  if (!(sd > 0)) return e;
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n, n);
+  Eigen::VectorXd b = Eigen::VectorXd::Zero(n);
+  Eigen::VectorXd row(n);
+  for (std::size_t i = 0; i < g.size(); ++i) {
+    if (!std::isfinite(g[i])) continue;
+    for (int k = 0; k < kFusionCues; ++k) row[k] = X[i * kFusionCues + static_cast<std::size_t>(k)];
+    row[kFusionCues] = 1.0;
+    A.noalias() += row * row.transpose();
+    b += row * ((g[i] - mean) / sd);
+  }
+  Eigen::Map<Eigen::MatrixXd>(e.a.data(), n, n) = A / cnt;
+  Eigen::Map<Eigen::VectorXd>(e.b.data(), n) = b / cnt;
+  e.used = true;
+  return e;
+}
+
+namespace {
+
+// train_fusion's options resolved (before any work): the cues fitted, and the further ridges.
+struct ResolvedFit {
   std::array<bool, kFusionCues> fitted;
+  std::vector<std::pair<int, double>> extra_ridge;
+};
+
+ResolvedFit resolve_fit(double ridge, const std::vector<std::string>& held_at_zero,
+                        const std::vector<std::pair<std::string, double>>& cue_ridge) {
+  if (!(ridge >= 0) || !std::isfinite(ridge)) throw OptionError("train_fusion: the ridge must be >= 0");
+  ResolvedFit r;
+  std::array<bool, kFusionCues>& fitted = r.fitted;
   fitted.fill(true);
   for (const std::string& name : held_at_zero) {
     const int k = fusion_cue_index(name);
     if (k < 0) throw OptionError("train_fusion: unknown cue '" + name + "'");
     fitted[static_cast<std::size_t>(k)] = false;
   }
-  std::vector<std::pair<int, double>> extra_ridge;  // resolved before any work
   for (const auto& [name, extra] : cue_ridge) {
     const int k = fusion_cue_index(name);
     if (k < 0) throw OptionError("train_fusion: unknown cue '" + name + "'");
     if (!(extra >= 0) || !std::isfinite(extra)) throw OptionError("train_fusion: the ridge of cue '" + name + "' must be >= 0");
-    extra_ridge.emplace_back(k, extra);
+    r.extra_ridge.emplace_back(k, extra);
   }
+  return r;
+}
+
+}  // namespace
+
+std::array<double, kFusionCues> solve_fusion(const std::vector<const FusionNormalEquations*>& meshes, double ridge,
+                                             const std::vector<std::string>& held_at_zero,
+                                             const std::vector<std::pair<std::string, double>>& cue_ridge) {
+  const auto [fitted, extra_ridge] = resolve_fit(ridge, held_at_zero, cue_ridge);
   constexpr int n = kFusionCues + 1;  // + intercept
   Eigen::MatrixXd XtX = Eigen::MatrixXd::Zero(n, n);
   Eigen::VectorXd Xty = Eigen::VectorXd::Zero(n);
-  for (std::size_t m = 0; m < cues.size(); ++m) {
-    const auto& X = cues[m];
-    const auto& g = target[m];
-    if (X.size() != g.size() * kFusionCues) throw InputError("train_fusion: cues and ground truth differ in length");
-    double sum = 0, cnt = 0;
-    for (double v : g)
-      if (std::isfinite(v)) sum += v, cnt += 1;
-    if (cnt < 2) continue;
-    const double mean = sum / cnt;
-    double var = 0;
-    for (double v : g)
-      if (std::isfinite(v)) var += (v - mean) * (v - mean);
-    const double sd = std::sqrt(var / cnt);
-    if (!(sd > 0)) continue;
-    Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n, n);
-    Eigen::VectorXd b = Eigen::VectorXd::Zero(n);
-    Eigen::VectorXd row(n);
-    for (std::size_t i = 0; i < g.size(); ++i) {
-      if (!std::isfinite(g[i])) continue;
-      for (int k = 0; k < kFusionCues; ++k)  // a cue held at 0: a zero column, so its weight is 0
-        row[k] = fitted[static_cast<std::size_t>(k)] ? X[i * kFusionCues + static_cast<std::size_t>(k)] : 0.0;
-      row[kFusionCues] = 1.0;
-      A.noalias() += row * row.transpose();
-      b += row * ((g[i] - mean) / sd);
-    }
-    XtX += A / cnt;
-    Xty += b / cnt;
+  for (const FusionNormalEquations* e : meshes) {
+    if (!e->used) continue;
+    XtX += Eigen::Map<const Eigen::MatrixXd>(e->a.data(), n, n);
+    Xty += Eigen::Map<const Eigen::VectorXd>(e->b.data(), n);
   }
+  for (int k = 0; k < kFusionCues; ++k)  // a cue held at 0: as if its column were zero
+    if (!fitted[static_cast<std::size_t>(k)]) XtX.row(k).setZero(), XtX.col(k).setZero(), Xty[k] = 0.0;
   XtX.diagonal().array() += ridge;
   for (const auto& [k, extra] : extra_ridge) XtX(k, k) += extra;
   const Eigen::VectorXd w = XtX.ldlt().solve(Xty);
   std::array<double, kFusionCues> out{};
   for (int k = 0; k < kFusionCues; ++k) out[static_cast<std::size_t>(k)] = fitted[static_cast<std::size_t>(k)] ? w[k] : 0.0;
   return out;
+}
+
+std::array<double, kFusionCues> train_fusion(const std::vector<std::vector<double>>& cues,
+                                             const std::vector<std::vector<double>>& target, double ridge,
+                                             const std::vector<std::string>& held_at_zero,
+                                             const std::vector<std::pair<std::string, double>>& cue_ridge) {
+  if (cues.size() != target.size() || cues.empty()) throw InputError("train_fusion: one cue matrix per ground truth needed");
+  resolve_fit(ridge, held_at_zero, cue_ridge);  // the options' errors before any work
+  std::vector<FusionNormalEquations> e;
+  for (std::size_t m = 0; m < cues.size(); ++m) e.push_back(fusion_normal_equations(cues[m], target[m]));
+  std::vector<const FusionNormalEquations*> p;
+  for (const auto& x : e) p.push_back(&x);
+  return solve_fusion(p, ridge, held_at_zero, cue_ridge);
 }
 
 void write_fusion_weights(const std::array<double, kFusionCues>& w, const std::string& path) {

@@ -151,6 +151,22 @@ std::array<double, kFusionCues> train_fusion(const std::vector<std::vector<doubl
                                              const std::vector<std::string>& held_at_zero = {},
                                              const std::vector<std::pair<std::string, double>>& cue_ridge = {});
 
+/// train_fusion in two steps, so that a fit repeated over subsets of the meshes (a choice by
+/// cross-validation) reads each mesh's vertices once: one mesh's share of the normal equations
+/// (every cue, the intercept last; (kFusionCues + 1)² and kFusionCues + 1 values, divided by its
+/// scored vertices; `used` false for a target with fewer than two values or no spread, which adds
+/// nothing), and the solve over any of them, summed in the order given, with train_fusion's ridge,
+/// held cues and cue ridges. train_fusion(cues, target, ...) is solve_fusion over
+/// fusion_normal_equations of each mesh in order, bit for bit. InputError for lengths that differ;
+/// OptionError as train_fusion.
+struct FusionNormalEquations {
+  std::vector<double> a, b;
+  bool used = false;
+};
+FusionNormalEquations fusion_normal_equations(const std::vector<double>& cues, const std::vector<double>& target);
+std::array<double, kFusionCues> solve_fusion(const std::vector<const FusionNormalEquations*>& meshes, double ridge = 1.0,
+                                             const std::vector<std::string>& held_at_zero = {},
+                                             const std::vector<std::pair<std::string, double>>& cue_ridge = {});
 /// Weights file: one line per cue, "name weight" (the order of fusion_cue_names; '#' comments).
 void write_fusion_weights(const std::array<double, kFusionCues>& weights, const std::string& path);
 std::array<double, kFusionCues> read_fusion_weights(const std::string& path);
