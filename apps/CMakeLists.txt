@@ -8,7 +8,8 @@ meshsal_set_warnings(meshsal_cli)
 add_library(meshsal_job STATIC job.cpp)
 target_link_libraries(meshsal_job PUBLIC meshsal_cli meshsal_describe meshsal_segment meshsal_saliency
                                          meshsal_smooth meshsal_baselines meshsal_prior meshsal_render
-                                         meshsal_fusion)
+                                         meshsal_fusion
+                                  PRIVATE OpenMP::OpenMP_CXX)  # the thread count (job.cpp)
 set_target_properties(meshsal_job PROPERTIES POSITION_INDEPENDENT_CODE ON)
 meshsal_set_warnings(meshsal_job)
 

@@ -8,10 +8,20 @@
 
 #include <meshsal/error.h>
 #include <meshsal/io.h>
+#include <meshsal/log.h>
 #include <meshsal/prior.h>
 
+#include <exception>
 #include <filesystem>
+#include <future>
+#include <optional>
+#include <string>
 #include <system_error>
+#include <vector>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 namespace meshsal::cli {
 
@@ -41,6 +51,30 @@ void finish_job_options(const CLI::App& app, JobOptions& job) {
   job.prior.up = job.saliency.up = job.render.up;  // the one --up
 }
 
+namespace {
+
+// f() now, or what it throws kept in `error` for later: the job computes some parts ahead and
+// reports their errors where the stage they belong to would have.
+template <class F>
+auto ahead(F&& f, std::exception_ptr& error) -> std::optional<decltype(f())> {
+  try {
+    return f();
+  } catch (...) {
+    error = std::current_exception();
+    return std::nullopt;
+  }
+}
+
+bool several_threads() {
+#ifdef _OPENMP
+  return omp_get_max_threads() > 1;
+#else
+  return false;
+#endif
+}
+
+}  // namespace
+
 bool run_job(Mesh& mesh, const JobOptions& job, const FusionOptions& fusion) {
   auto stage_done = [&](const char* stage) {
     if (!job.keep.empty())
@@ -51,14 +85,55 @@ bool run_job(Mesh& mesh, const JobOptions& job, const FusionOptions& fusion) {
     if (job.method == Method::Lee2005) lee2005(mesh, job.lee);
     else curvature_saliency(mesh);
   } else {
+    // The Ncut segments need only the geometry, and their solve is mostly sequential: their graph
+    // is copied now and the Ncut runs on a thread of its own while describe and the fusion's
+    // geometric cues (parallel loops) run. With one thread (-j 1) everything runs in turn. The
+    // same bits either way (each part is deterministic and reads what it read before); errors
+    // come in the stages' order.
+    std::exception_ptr plan_error, geometry_error;
+    std::optional<SegmentPlan> plan = ahead([&] { return SegmentPlan(mesh, job.segment); }, plan_error);
+    struct Ran {
+      std::vector<std::string> log;  // its lines, written where the segment stage's belong
+      std::exception_ptr error;
+    };
+    std::future<Ran> ncut;  // after `plan`: destroyed (joined) first
+    if (plan && several_threads()) {
+      try {
+        ncut = std::async(std::launch::async, [&p = *plan] {
+          Ran ran;
+          LogCapture capture;
+          try {
+            p.ncut();
+          } catch (...) {
+            ran.error = std::current_exception();
+          }
+          ran.log = capture.release();
+          return ran;
+        });
+      } catch (const std::system_error&) {
+        // no thread to be had: the Ncut runs in turn, inside segment()
+      }
+    }
     describe(mesh, job.describe);
     stage_done("describe");
-    segment(mesh, job.segment);
+    std::optional<FusionGeometry> geometry;
+    if (job.fusion.enabled()) geometry = ahead([&] { return FusionGeometry(mesh, fusion); }, geometry_error);
+    if (ncut.valid()) {
+      const Ran ran = ncut.get();
+      write_log_lines(ran.log);
+      if (ran.error) std::rethrow_exception(ran.error);
+    }
+    if (plan_error) std::rethrow_exception(plan_error);
+    segment(mesh, *plan);
+    plan.reset();  // the graph's memory
     stage_done("segment");
     saliency(mesh, job.saliency);
     stage_done("saliency");
     smooth(mesh, job.smooth);
-    if (job.fusion.enabled()) fuse(mesh, fusion);
+    if (job.fusion.enabled()) {
+      if (geometry_error) std::rethrow_exception(geometry_error);
+      fuse(mesh, fusion, *geometry);
+    }
   }
   if (job.prior.enabled()) height_prior(mesh, job.prior.options());
   return stages;

@@ -5,9 +5,10 @@
 # writes as Markdown (default benchmarks/REPORT.md):
 #   1. per-stage and total wall times with the peak memory, beside the paper's Table 1, for
 #      psb_241_bird, psb_181_hand, psb_361_vase, psb_1_human, psb_281_armadillo (bench_stages, one
-#      process per mesh, medians of several runs);
+#      process per mesh, medians of several runs), and the whole job as a process (bench_job.sh);
 #   2. the scaling series igea 134 K and igea Loop-subdivided once (~0.5 M) and twice (~2 M)
-#      (make_meshes loop), with the growth exponent of each stage (log-log slope);
+#      (make_meshes loop), with the growth exponent of each stage (log-log slope), and the whole
+#      job on them as a process;
 #   3. both Markov passes at 3000 patches (bench_pipeline --markov, median of 9);
 #   4. the quality table on ../shared/data/gaze (meshsal-eval --dataset): meshsal (default options,
 #      the paper's sigma2 = 2/300, --background flattest, and the viewing prior in the chain:
@@ -51,13 +52,14 @@ else runs_small=5; runs_big=3; sizes="0 1 2"; only=""; fi
 
 echo "report.sh: building in $build (Release)" >&2
 cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release -DMESHSAL_BUILD_TESTS=OFF >/dev/null
-targets="bench_stages bench_pipeline make_meshes meshsal-eval"
+targets="bench_stages bench_pipeline make_meshes meshsal-eval meshsal-all"
 [ $protocol_only = 1 ] && targets="meshsal-eval"
 # shellcheck disable=SC2086
 cmake --build "$build" -j"$jobs" --target $targets >/dev/null
 bench="$build/benchmarks/bench_stages"
 make_meshes="$build/benchmarks/make_meshes"
 eval_app="$build/apps/meshsal-eval"
+job_bench="$here/bench_job.sh"  # the whole job as a process (meshsal MESH out.txt)
 work="$build/report-work"
 mkdir -p "$work"
 
@@ -101,6 +103,16 @@ emit "| Hand | 7 K | 12.5 | 5.2 | 0.38 | 0.034 | 0.040 | 18.15 |"
 emit "| Vase | 15 K | 25.2 | 20.6 | 1.2 | 0.151 | 0.160 | 47.31 |"
 emit "| Human | 15 K | 34.1 | 15.7 | 1.4 | 0.17 | 0.17 | 51.54 |"
 emit "| Gargoyle (our armadillo, 25 K) | 25 K | 50.8 | 50.6 | 3.1 | 0.62 | 0.66 | 105.78 |"
+emit ""
+emit "The whole job as a user runs it, \`meshsal MESH out.txt\` as a process (\`benchmarks/bench_job.sh\`,"
+emit "median of $runs_small run(s)): the stages above plus reading and writing, with the Ncut run on a"
+emit "thread of its own beside describe and the fusion's geometric cues (docs/cli.md), which the"
+emit "per-stage table, the stages one after the other, does not show."
+emit ""
+files=()
+for m in psb_241_bird psb_181_hand psb_361_vase psb_1_human psb_281_armadillo; do files+=("$data/meshes/$m.off"); done
+echo "report.sh: timing the whole job" >&2
+"$job_bench" --runs $runs_small --bin "$build/apps/meshsal" "${files[@]}" | while IFS= read -r l; do emit "$l"; done
 emit ""
 
 # ---- 2. scaling ---------------------------------------------------------------------------------
@@ -158,6 +170,14 @@ printf '%s\n' "${rows[@]}" | awk -F'|' '
 emit ""
 }
 scaling_series "" ""
+emit "The whole job as a process (\`benchmarks/bench_job.sh\`, median of $runs_big run(s); the Ncut beside"
+emit "describe, as above):"
+emit ""
+files=("$data/meshes/igea.off")
+for s in $sizes; do [ "$s" = 0 ] || files+=("$work/igea_loop$s.off"); done
+echo "report.sh: timing the whole job on the series" >&2
+"$job_bench" --runs $runs_big --bin "$build/apps/meshsal" "${files[@]}" | while IFS= read -r l; do emit "$l"; done
+emit ""
 emit "The same series with descriptor sharing (\`--share-spacing 1\`, describe.h; opt-in: the default"
 emit "is every vertex its own descriptor). It changes the map on dense meshes (docs/method.md, describe:"
 emit "the figures of that change); Lee 2005 is not run again."

@@ -237,6 +237,28 @@ TEST_CASE("the default map is the fusion, and --preset paper writes the chain ma
   CHECK_THAT(err, Catch::Contains("no weight for cue"));
 }
 
+TEST_CASE("the job overlaps its Ncut with describe: the bytes of one thread and of the piped stages") {
+  // meshsal runs the Ncut on a thread of its own beside describe and the fusion's geometric cues
+  // when it has more than one thread (job.cpp); with -j 1 everything runs in turn
+  const std::string dir = temp_dir(), one = dir + "/cli_j1.om", two = dir + "/cli_j2.om",
+                    kept = dir + "/cli_keep";
+  REQUIRE(run_command(app("meshsal") + " " + bundled_mesh() + " " + one + " -j 1" + kQuiet) == 0);
+  REQUIRE(run_command(app("meshsal") + " " + bundled_mesh() + " " + two + " -j 2 --keep " + kept + kQuiet) == 0);
+  CHECK(bytes_of(one) == bytes_of(two));
+  const std::string piped = dir + "/cli_piped.om";
+  REQUIRE(run_command(app("meshsal-describe") + " " + bundled_mesh() + " - -j 2" + kQuiet + " | " +
+                      app("meshsal-segment") + " - - -j 1" + kQuiet + " | " + app("meshsal-saliency") + " - -" +
+                      kQuiet + " | " + app("meshsal-smooth") + " - " + piped + kQuiet) == 0);
+  meshsal::Mesh a, b, k;
+  meshsal::read_mesh(two, a);
+  meshsal::read_mesh(piped, b);
+  for (const char* p : {"meshsal.segment", "meshsal.patch", "meshsal.saliency", "meshsal.saliency_chain"})
+    CHECK(meshsal::source_values(a, p) == meshsal::source_values(b, p));
+  // the stage files of --keep are those of the stages run in turn
+  meshsal::read_mesh(kept + "/segment.om", k);
+  CHECK(meshsal::source_values(k, "meshsal.patch") == meshsal::source_values(b, "meshsal.patch"));
+}
+
 TEST_CASE("smooth --also writes the map to more files in the run, the bytes of a run each") {
   const std::string dir = temp_dir(), chain = dir + "/cli_also_chain.om";
   REQUIRE(run_command(app("meshsal-describe") + " " + bundled_mesh() + " - " + kQuiet + " | " + app("meshsal-segment") +

@@ -5,6 +5,7 @@
 #include "../libsaliency/src/kernels.h"
 #include "../libsaliency/src/select.h"
 
+#include <meshsal/baselines.h>
 #include <meshsal/describe.h>
 #include <meshsal/error.h>
 #include <meshsal/fusion.h>
@@ -26,6 +27,7 @@
 #include <cstring>
 #include <limits>
 #include <random>
+#include <thread>
 
 using namespace meshsal;
 using namespace meshsal::test;
@@ -194,6 +196,51 @@ TEST_CASE("the coarse descriptors at a sample: sampled rows exact, the rest from
   CHECK(sab / std::sqrt(saa * sbb) > 0.8);
   fuse(m, shared);
   CHECK_THAT(run_record(m, "fusion"), Catch::Contains("\"coarse_share_spacing\":4"));
+}
+
+TEST_CASE("the geometric cues made ahead, beside another thread's work, give fuse()'s bits") {
+  const Mesh base = dumbbell(3);
+  FusionOptions o;
+  o.coarse_max_vertices = 200;  // the sampled coarse descriptors, shared along the edges
+  o.coarse_samples = 40;
+  Mesh a = chained_dumbbell(base);
+  Mesh b = a;
+  const FusionGeometry ahead(base, o);  // from the bare mesh, before any stage
+  fuse(a, o);
+  fuse(b, o, ahead);
+  CHECK(vertex_values(a, props::saliency) == vertex_values(b, props::saliency));
+  CHECK(run_record(a, "fusion") == run_record(b, "fusion"));
+  // other weights: the same geometric cues serve
+  FusionOptions w = o;
+  w.weights = one_hot(13);
+  Mesh c = chained_dumbbell(base), d = c;
+  fuse(c, w);
+  fuse(d, w, ahead);
+  CHECK(vertex_values(c, props::saliency) == vertex_values(d, props::saliency));
+  // made while another thread reads the same mesh (as the job's Ncut does)
+  Mesh e = chained_dumbbell(base), f = e;
+  std::vector<double> read_meanwhile;
+  std::thread reader([&] { read_meanwhile = mean_curvature(f); });
+  const FusionGeometry beside(f, o);
+  reader.join();
+  fuse(e, o);
+  fuse(f, o, beside);
+  CHECK(vertex_values(e, props::saliency) == vertex_values(f, props::saliency));
+  CHECK(read_meanwhile == mean_curvature(base));
+  // other radii or sample counts, another mesh, bad options
+  FusionOptions r = o;
+  r.coarse_radius *= 2;
+  CHECK_THROWS_AS(fuse(e, r, ahead), OptionError);
+  r = o;
+  r.coarse_samples += 1;
+  CHECK_THROWS_AS(fuse(e, r, ahead), OptionError);
+  Mesh other = chained_dumbbell(dumbbell(2));
+  CHECK_THROWS_AS(fuse(other, o, ahead), InputError);
+  r = o;
+  r.protrusion_radius = 0;
+  CHECK_THROWS_AS(FusionGeometry(base, r), OptionError);
+  Mesh bare = base;
+  CHECK_THROWS_AS(fuse(bare, o, ahead), MissingPropertyError);
 }
 
 TEST_CASE("fusion refuses what it cannot use") {

@@ -21,6 +21,7 @@
 #include <random>
 #include <set>
 #include <sstream>
+#include <thread>
 #include <tuple>
 
 #ifdef _OPENMP
@@ -311,8 +312,10 @@ TEST_CASE("farthest-point sampling in memory order gives the seeds and cells of 
         const std::vector<int>& vs = which == 0 ? nodes : first_comp;
         const std::vector<int>& labels = which == 0 ? on_face : region_of;
         std::vector<detail::SeedNode> a = detail::seed_nodes(labels), b = a;
-        const std::vector<int> sa = detail::farthest_point_seeds(g, g.length, vs, 0, parts, a, 1 << 30);
-        const std::vector<int> sb = detail::farthest_point_seeds(g, g.length, vs, 0, parts, b, 0);
+        // the edge lengths, or the supervertices' crease metric
+        const detail::EdgeCost cost{parts == 120 ? 10.0 : -1.0};
+        const std::vector<int> sa = detail::farthest_point_seeds(g, cost, vs, 0, parts, a, 1 << 30);
+        const std::vector<int> sb = detail::farthest_point_seeds(g, cost, vs, 0, parts, b, 0);
         INFO((mesh == &grid ? "grid" : "two bunnies") << ", " << parts << " parts, region " << which);
         CHECK(sa == sb);
         int differ = 0;
@@ -480,6 +483,50 @@ TEST_CASE("the ids do not depend on the run or the thread count") {
   CHECK(ids(a, props::patch) == ids(b, props::patch));
   CHECK(om_bytes(b) == om_bytes(c));
   CHECK(om_bytes(a) == om_bytes(b));
+}
+
+TEST_CASE("a SegmentPlan made before describe, its Ncut on another thread, gives segment()'s bytes") {
+  const Mesh base = test::dumbbell(4);
+  SegmentOptions o;
+  o.segments = 12;
+  o.patches = 300;
+  o.multilevel_above = 500;  // the multilevel path (supervertices, coarse graph)
+  o.supervertices = 200;
+  Mesh a = base;
+  describe(a);
+  segment(a, o);
+  Mesh b = base;
+  SegmentPlan plan(b, o);
+  std::thread ncut([&plan] { plan.ncut(); });
+  describe(b);  // the mesh changes (a property added) while the Ncut runs
+  ncut.join();
+  plan.ncut();  // a second call does nothing
+  segment(b, plan);
+  CHECK(om_bytes(a) == om_bytes(b));
+  // used again, on a copy of the mesh: the same ids
+  Mesh c = base;
+  describe(c);
+  segment(c, plan);
+  CHECK(om_bytes(c) == om_bytes(a));
+  // a plan made and used in one go (the Ncut inside segment) is segment() too
+  Mesh d = base;
+  describe(d);
+  SegmentPlan in_turn(d, o);
+  segment(d, in_turn);
+  CHECK(om_bytes(d) == om_bytes(a));
+  // another mesh, the descriptors missing, bad options, no faces
+  Mesh other = test::dumbbell(3);
+  describe(other);
+  CHECK_THROWS_AS(segment(other, plan), InputError);
+  Mesh bare = base;
+  CHECK_THROWS_AS(segment(bare, plan), MissingPropertyError);
+  SegmentOptions bad = o;
+  bad.patches = 0;
+  CHECK_THROWS_AS(SegmentPlan(base, bad), OptionError);
+  Mesh points;
+  points.add_vertex(Vec3(0, 0, 0));
+  points.add_vertex(Vec3(1, 0, 0));
+  CHECK_THROWS_AS(SegmentPlan(points, o), InputError);
 }
 
 TEST_CASE("several components, isolated vertices and stray triangles all get valid ids") {

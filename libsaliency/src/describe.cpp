@@ -454,14 +454,15 @@ std::vector<int> large_faces(const std::vector<Vec3>& pts, const std::vector<int
 struct GridMesh {
   std::vector<int> rank;             // mesh vertex -> its number here
   std::vector<int> face_rank;        // mesh face -> its number here
-  std::vector<Vec3> pts;             // the vertices' positions
+  const Vec3* pts = nullptr;         // the vertices' positions (the point grid's sorted points)
   std::vector<int> tris;             // 3 vertices a face
   std::vector<int> vf_start, vf;     // vertex k's faces: vf[vf_start[k] .. vf_start[k + 1])
   std::vector<unsigned char> large;  // 1 for the faces of large_faces
 };
 
-GridMesh grid_mesh(const std::vector<Vec3>& pts, const std::vector<int>& tris, const std::vector<int>& order,
+GridMesh grid_mesh(const std::vector<Vec3>& pts, const std::vector<int>& tris, const detail::PointGrid& grid,
                    const std::vector<int>& large) {
+  const std::vector<int>& order = grid.order();
   const std::size_t nv = pts.size(), nf = tris.size() / 3;
   std::vector<int> vf_start(nv + 1, 0), vf;  // the mesh's vertex -> faces lists, faces ascending
   for (std::size_t f = 0; f < nf; ++f)
@@ -475,7 +476,7 @@ GridMesh grid_mesh(const std::vector<Vec3>& pts, const std::vector<int>& tris, c
   }
   GridMesh g;
   g.rank.resize(nv), g.face_rank.assign(nf, -1), g.tris.resize(3 * nf), g.vf_start.assign(nv + 1, 0);
-  g.vf.resize(vf.size()), g.pts.resize(nv);
+  g.vf.resize(vf.size()), g.pts = grid.sorted_points().data();
   std::vector<int>&rank = g.rank, &face_rank = g.face_rank;
   // In parallel: a face is first met from its corner of least rank, in that vertex's list, so
   // it is numbered after the faces that vertex meets first, and after all faces of the vertices
@@ -488,7 +489,7 @@ GridMesh grid_mesh(const std::vector<Vec3>& pts, const std::vector<int>& tris, c
     return false;
   };
 #pragma omp parallel for schedule(static)
-  for (std::ptrdiff_t k = 0; k < n_v; ++k) rank[order[k]] = static_cast<int>(k), g.pts[k] = pts[order[k]];
+  for (std::ptrdiff_t k = 0; k < n_v; ++k) rank[order[k]] = static_cast<int>(k);
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t f = 0; f < n_f; ++f)
     first[f] = std::min({rank[tris[3 * f]], rank[tris[3 * f + 1]], rank[tris[3 * f + 2]]});
@@ -531,8 +532,8 @@ GridMesh grid_mesh(const std::vector<Vec3>& pts, const std::vector<int>& tris, c
 // What every vertex reads, shared by the threads and not changed by them.
 struct Shared {
   const Mesh& mesh;
-  const std::vector<Vec3>& pts;      // by mesh vertex
-  const std::vector<int>& tris;      // by mesh face
+  const std::vector<Vec3>& pts;      // by mesh vertex: for the large faces (else emptied)
+  const std::vector<int>& tris;      // by mesh face: for the large faces (else emptied)
   const std::vector<Vec3>& normals;  // by mesh vertex (zero: no usable normal)
   const detail::PointGrid& grid;     // cells of side R/4; its order() is GridMesh's
   const detail::TriangleBVH& bvh;    // the large faces, mesh numbering
@@ -742,9 +743,10 @@ void Workspace::nearby_normal(const Vec3& c, const Frame& fr, Vec3& n, Vec3& fal
   }
   if (sum.norm() > 0) n = sum.normalized();
   if (n.sqrnorm() > 0 && fallback_vertex != std::numeric_limits<int>::max()) {
-    Vec3 d = sh_.pts[fallback_vertex] - c;
+    const Vec3& pf = sh_.g.pts[sh_.g.rank[fallback_vertex]];  // the mesh's point of that vertex
+    Vec3 d = pf - c;
     d -= OpenMesh::dot(d, n) * n;
-    if (d.norm() > 1e-12 * (sh_.pts[fallback_vertex] - c).norm() && d.norm() > 0) fallback = d.normalized();
+    if (d.norm() > 1e-12 * (pf - c).norm() && d.norm() > 0) fallback = d.normalized();
   }
 }
 
@@ -1005,7 +1007,7 @@ std::vector<float> descriptor_rows(const Mesh& mesh, const DescribeOptions& opt,
   const Tables tab = make_tables(opt.grid, opt.order);
   std::vector<Vec3> pts(nv);
   for (auto v : mesh.vertices()) pts[v.idx()] = mesh.point(v);
-  const std::vector<int> tris = triangle_indices(mesh);
+  std::vector<int> tris = triangle_indices(mesh);
   const std::vector<int> large = opt.include_large_faces ? large_faces(pts, tris, r) : std::vector<int>();
   const detail::TriangleBVH bvh(pts, tris, large);
   const detail::PointGrid grid(pts, 0.25 * r);
@@ -1026,7 +1028,11 @@ std::vector<float> descriptor_rows(const Mesh& mesh, const DescribeOptions& opt,
     *samples = only ? static_cast<std::size_t>(nv - static_cast<std::size_t>(std::count(only->begin(), only->end(), 0)))
                     : nv;
   const std::vector<int>& order = grid.order();
-  const GridMesh g = grid_mesh(pts, tris, order, large);
+  const GridMesh g = grid_mesh(pts, tris, grid, large);
+  if (large.empty()) {  // the mesh-order copies serve the large faces only: 36 bytes a vertex less
+    std::vector<Vec3>().swap(pts);
+    std::vector<int>().swap(tris);
+  }
   const Shared sh{mesh, pts, tris, normals, grid, bvh, g, tab, r, 1.0 / r, 2.0f / opt.grid, opt.no_hit_height};
 
   const int nm = tab.nm;

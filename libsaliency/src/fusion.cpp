@@ -24,6 +24,7 @@
 #include <cstring>
 #include <fstream>
 #include <limits>
+#include <memory>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -637,22 +638,84 @@ constexpr int kPatchSteps = 3;  // averaging steps over the patch graph
 // What the cues are made of (column() makes one at a time, z-scored, the patch cues not yet
 // smoothed: thirteen columns of n_vertices doubles would be 224 MB at 2 M vertices), and what
 // the patch cues' smoothing needs.
-struct RawCues {
+// The cues' parts that read only the geometry (FusionGeometry): no stage's property.
+struct GeometryCues {
+  std::size_t n_vertices = 0, n_faces = 0;
+  FusionOptions options;                 // the radii and sample counts they were made with
+  std::vector<char> active;
+  std::vector<double> area;              // corner areas
+  Field coarse;                          // the coarse descriptors (rows of its samples)
+  std::size_t coarse_samples = 0;
+  std::vector<double> protrusion, coarse_protrusion;  // per vertex
   std::vector<double> abs_h;             // |H| per vertex
   double eps = 0;                        // 10⁻³ median |H| (log_curvature's offset)
+  double spread = 0;                     // curvature_spread()
+};
+
+GeometryCues geometry_cues(const Mesh& mesh, const FusionOptions& o) {
+  check_options(o);
+  GeometryCues gc;
+  gc.n_vertices = mesh.n_vertices(), gc.n_faces = mesh.n_faces();
+  gc.options = o;
+  const std::size_t nv = mesh.n_vertices();
+  gc.active = in_face(mesh);
+  const std::vector<char>& active = gc.active;
+  gc.area = corner_areas(mesh);
+  const std::vector<Vec3> normals = vertex_normals(mesh);  // once, for the coarse descriptors, the protrusions and |H|
+  std::vector<int> owner;  // the vertex of each coarse row, when they are shared
+  gc.coarse = coarse_descriptors(mesh, o, normals, &gc.coarse_samples, &owner);
+  const double scale = mesh_scale(mesh);
+  const SurfaceSamples g{active, normals, gc.area, orientation_sign(mesh)};
+  constexpr std::size_t kPoints = 100000;  // protrusion()'s default
+  gc.protrusion = protrusion_of(mesh, g, o.protrusion_radius * scale, nullptr, kPoints);
+  if (owner.empty()) {
+    gc.coarse_protrusion = protrusion_of(mesh, g, o.coarse_radius * scale, nullptr, kPoints);
+  } else {  // at the coarse descriptors' vertices, shared as their descriptors are
+    std::vector<unsigned char> at(nv, 0);
+    for (int v : owner)
+      if (v >= 0) at[static_cast<std::size_t>(v)] = 1;
+    const std::vector<double> p = protrusion_of(mesh, g, o.coarse_radius * scale, &at, kPoints);
+    gc.coarse_protrusion.assign(nv, 0.0);
+    for (std::size_t i = 0; i < nv; ++i) {
+      const int v = owner[gc.coarse.row_of[i]];
+      gc.coarse_protrusion[i] = v >= 0 ? p[static_cast<std::size_t>(v)] : 0.0;
+    }
+  }
+  const std::vector<double> H = detail::mean_curvature(mesh, normals);
+  std::vector<double>& absH = gc.abs_h;
+  absH.resize(nv);
+  for (std::size_t i = 0; i < nv; ++i) absH[i] = std::abs(H[i]);
+  std::vector<double> sorted;
+  for (std::size_t i = 0; i < nv; ++i)
+    if (active[i]) sorted.push_back(absH[i]);
+  double median = 0;
+  if (!sorted.empty()) median = detail::kth_smallest(sorted, sorted.size() / 2);
+  gc.eps = median > 0 ? 1e-3 * median : 1e-300;
+  gc.spread = curvature_spread(absH, gc.area, active);
+  return gc;
+}
+
+// Whether geometry cues made with `made` serve a fusion with `o` (all but the weights equal).
+bool same_geometry_options(const FusionOptions& made, const FusionOptions& o) {
+  return made.coarse_radius == o.coarse_radius && made.protrusion_radius == o.protrusion_radius &&
+         made.coarse_max_vertices == o.coarse_max_vertices && made.coarse_samples == o.coarse_samples &&
+         made.coarse_share_spacing == o.coarse_share_spacing;
+}
+
+struct RawCues {
+  std::unique_ptr<const GeometryCues> own;  // when made here
+  const GeometryCues* geo = nullptr;        // own, or the caller's
   std::vector<float> chain, foreground;  // the chain's smoothed map and S_f, per vertex
   ScaleCues fine, coarse;
-  double spread = 0;                     // curvature_spread()
-  std::vector<double> protrusion, coarse_protrusion;  // per vertex
   std::vector<int> patch;
   std::vector<std::vector<int>> ring1;   // patch graph
-  std::vector<char> active;
   int vertex_steps = 1;                  // the smooth stage's explicit rule at spread 1
-  std::size_t coarse_samples = 0;
   bool again = false;                    // an earlier fusion kept the chain's map aside
 };
 
-RawCues raw_cues(const Mesh& mesh, const FusionOptions& o) {
+// The cues of the mesh's stages' properties, with the geometric ones given (`pre`, checked
+// against the mesh and the options) or computed here.
+RawCues raw_cues(const Mesh& mesh, const FusionOptions& o, const GeometryCues* pre = nullptr) {
   check_options(o);
   validate_stage_inputs(mesh, "fusion");
   const auto hz = props::require(mesh, props::zernike, "fusion");
@@ -665,9 +728,21 @@ RawCues raw_cues(const Mesh& mesh, const FusionOptions& o) {
   const auto hs = rc.again ? *kept : props::require(mesh, props::saliency, "fusion");
   if (!rc.again && !run_record(mesh, "prior").empty())
     throw InputError("fusion: meshsal.saliency already has the height prior mixed in (fuse before --height-prior)");
+  if (pre) {
+    if (pre->n_vertices != mesh.n_vertices() || pre->n_faces != mesh.n_faces())
+      throw InputError("fusion: the mesh has " + std::to_string(mesh.n_vertices()) + " vertices and " +
+                       std::to_string(mesh.n_faces()) + " faces, its geometric cues were made for " +
+                       std::to_string(pre->n_vertices) + " and " + std::to_string(pre->n_faces));
+    if (!same_geometry_options(pre->options, o))
+      throw OptionError("fusion: the geometric cues were made with other radii or sample counts");
+    rc.geo = pre;
+  } else {
+    rc.own = std::make_unique<const GeometryCues>(geometry_cues(mesh, o));
+    rc.geo = rc.own.get();
+  }
+  const GeometryCues& gc = *rc.geo;
   const std::size_t nv = mesh.n_vertices();
-  rc.active = in_face(mesh);
-  const std::vector<char>& active = rc.active;
+  const std::vector<char>& active = gc.active;
   rc.patch.resize(nv);
   std::vector<int>& patch = rc.patch;
   int n_patches = 0;
@@ -682,32 +757,8 @@ RawCues raw_cues(const Mesh& mesh, const FusionOptions& o) {
   }
   if (n_patches == 0) throw InputError("fusion: meshsal.patch holds no patch");
   rc.vertex_steps = smoothing_iterations(double(in_patch) / double(n_patches), 1.0);
-  const std::vector<double> area = corner_areas(mesh);
-  const std::vector<Vec3> normals = vertex_normals(mesh);  // once, for the coarse descriptors, the protrusions and |H|
   const auto ring2 = patch_rings(mesh, patch, n_patches, rc.ring1);
-  // the coarse field holds its samples' rows only; the fine one points into meshsal.zernike
-  std::vector<int> owner;  // the vertex of each coarse row, when they are shared
-  {
-    const Field coarse = coarse_descriptors(mesh, o, normals, &rc.coarse_samples, &owner);
-    rc.coarse = scale_cues(coarse, patch, n_patches, area, active, ring2);
-    const double scale = mesh_scale(mesh);
-    const SurfaceSamples g{active, normals, area, orientation_sign(mesh)};
-    constexpr std::size_t kPoints = 100000;  // protrusion()'s default
-    rc.protrusion = protrusion_of(mesh, g, o.protrusion_radius * scale, nullptr, kPoints);
-    if (owner.empty()) {
-      rc.coarse_protrusion = protrusion_of(mesh, g, o.coarse_radius * scale, nullptr, kPoints);
-    } else {  // at the coarse descriptors' vertices, shared as their descriptors are
-      std::vector<unsigned char> at(nv, 0);
-      for (int v : owner)
-        if (v >= 0) at[static_cast<std::size_t>(v)] = 1;
-      const std::vector<double> p = protrusion_of(mesh, g, o.coarse_radius * scale, &at, kPoints);
-      rc.coarse_protrusion.assign(nv, 0.0);
-      for (std::size_t i = 0; i < nv; ++i) {
-        const int v = owner[coarse.row_of[i]];
-        rc.coarse_protrusion[i] = v >= 0 ? p[static_cast<std::size_t>(v)] : 0.0;
-      }
-    }
-  }
+  rc.coarse = scale_cues(gc.coarse, patch, n_patches, gc.area, active, ring2);
   {
     Field z;
     z.d = dim;
@@ -718,25 +769,13 @@ RawCues raw_cues(const Mesh& mesh, const FusionOptions& o) {
       const auto& zi = mesh.property(hz, Mesh::VertexHandle(static_cast<int>(i)));
       z.row_ptr[i] = zi.size() == dim ? zi.data() : z.rows.data();
     }
-    rc.fine = scale_cues(z, patch, n_patches, area, active, ring2);
+    rc.fine = scale_cues(z, patch, n_patches, gc.area, active, ring2);
   }
   rc.chain.resize(nv), rc.foreground.resize(nv);
   for (std::size_t i = 0; i < nv; ++i) {
     const Mesh::VertexHandle v(static_cast<int>(i));
     rc.chain[i] = mesh.property(hs, v), rc.foreground[i] = mesh.property(hf, v);
   }
-
-  const std::vector<double> H = detail::mean_curvature(mesh, normals);
-  std::vector<double>& absH = rc.abs_h;
-  absH.resize(nv);
-  for (std::size_t i = 0; i < nv; ++i) absH[i] = std::abs(H[i]);
-  std::vector<double> sorted;
-  for (std::size_t i = 0; i < nv; ++i)
-    if (active[i]) sorted.push_back(absH[i]);
-  double median = 0;
-  if (!sorted.empty()) median = detail::kth_smallest(sorted, sorted.size() / 2);
-  rc.eps = median > 0 ? 1e-3 * median : 1e-300;
-  rc.spread = curvature_spread(absH, area, active);
   return rc;
 }
 
@@ -748,8 +787,8 @@ void column(const RawCues& rc, int k, std::vector<double>& c) {
     for (std::size_t i = 0; i < nv; ++i) c[i] = rc.patch[i] >= 0 ? pv[static_cast<std::size_t>(rc.patch[i])] : 0.0;
   };
   switch (k) {
-    case 0: case 12: c = rc.abs_h; break;
-    case 1: for (std::size_t i = 0; i < nv; ++i) c[i] = std::log(rc.abs_h[i] + rc.eps); break;
+    case 0: case 12: c = rc.geo->abs_h; break;
+    case 1: for (std::size_t i = 0; i < nv; ++i) c[i] = std::log(rc.geo->abs_h[i] + rc.geo->eps); break;
     case 2: for (std::size_t i = 0; i < nv; ++i) c[i] = rc.chain[i]; break;
     case 3: for (std::size_t i = 0; i < nv; ++i) c[i] = rc.foreground[i]; break;
     case 4: c = rc.fine.distance; break;
@@ -760,13 +799,13 @@ void column(const RawCues& rc, int k, std::vector<double>& c) {
     case 9: per_patch(rc.coarse.rarity); break;
     case 10: per_patch(rc.coarse.global); break;
     case 11: per_patch(rc.coarse.local); break;
-    case 13: c = rc.protrusion; break;
-    case 14: c = rc.coarse_protrusion; break;
+    case 13: c = rc.geo->protrusion; break;
+    case 14: c = rc.geo->coarse_protrusion; break;
     default: throw std::logic_error("fusion: no cue " + std::to_string(k));
   }
-  zscore(c, rc.active);
+  zscore(c, rc.geo->active);
   if (k == 12)
-    for (double& x : c) x *= rc.spread;
+    for (double& x : c) x *= rc.geo->spread;
 }
 
 // A patch cue (z-scored, per vertex): its patch means averaged kPatchSteps times over the patch
@@ -776,7 +815,7 @@ void smooth_patch_cue(const Mesh& mesh, const RawCues& rc, std::vector<double>& 
   const std::size_t np = rc.ring1.size(), nv = x.size();
   std::vector<double> p(np, 0.0), cnt(np, 0.0), next(np);
   for (std::size_t i = 0; i < nv; ++i)
-    if (rc.active[i] && rc.patch[i] >= 0) p[static_cast<std::size_t>(rc.patch[i])] += x[i], cnt[static_cast<std::size_t>(rc.patch[i])] += 1;
+    if (rc.geo->active[i] && rc.patch[i] >= 0) p[static_cast<std::size_t>(rc.patch[i])] += x[i], cnt[static_cast<std::size_t>(rc.patch[i])] += 1;
   for (std::size_t q = 0; q < np; ++q) p[q] = cnt[q] > 0 ? p[q] / cnt[q] : 0.0;
   for (int step = 0; step < kPatchSteps; ++step) {
     for (std::size_t q = 0; q < np; ++q) {
@@ -786,10 +825,10 @@ void smooth_patch_cue(const Mesh& mesh, const RawCues& rc, std::vector<double>& 
     }
     p.swap(next);
   }
-  for (std::size_t i = 0; i < nv; ++i) x[i] = rc.active[i] && rc.patch[i] >= 0 ? p[static_cast<std::size_t>(rc.patch[i])] : 0.0;
+  for (std::size_t i = 0; i < nv; ++i) x[i] = rc.geo->active[i] && rc.patch[i] >= 0 ? p[static_cast<std::size_t>(rc.patch[i])] : 0.0;
   explicit_smoothing(mesh, x, rc.vertex_steps);
   for (std::size_t i = 0; i < nv; ++i)
-    if (!rc.active[i]) x[i] = 0.0;
+    if (!rc.geo->active[i]) x[i] = 0.0;
 }
 
 }  // namespace
@@ -804,15 +843,36 @@ std::vector<double> fusion_cues(const Mesh& mesh, const FusionOptions& o, Fusion
     if (kPatchCue[static_cast<std::size_t>(k)]) smooth_patch_cue(mesh, rc, c);
     for (std::size_t i = 0; i < nv; ++i) out[i * kFusionCues + static_cast<std::size_t>(k)] = c[i];
   }
-  if (result) result->coarse_samples = rc.coarse_samples;
+  if (result) result->coarse_samples = rc.geo->coarse_samples;
   return out;
 }
 
-FusionResult fuse(Mesh& mesh, const FusionOptions& o) {
+struct FusionGeometry::Impl {
+  GeometryCues cues;
+  double seconds = 0;
+};
+
+FusionGeometry::FusionGeometry(const Mesh& mesh, const FusionOptions& o) : impl_(std::make_unique<Impl>()) {
+  Timer timer;
+  impl_->cues = geometry_cues(mesh, o);
+  impl_->seconds = timer.seconds();
+}
+FusionGeometry::FusionGeometry(FusionGeometry&&) noexcept = default;
+FusionGeometry& FusionGeometry::operator=(FusionGeometry&&) noexcept = default;
+FusionGeometry::~FusionGeometry() = default;
+
+struct FusionGeometryAccess {
+  static const FusionGeometry::Impl& of(const FusionGeometry& g) { return *g.impl_; }
+};
+
+namespace {
+
+FusionResult fuse_with(Mesh& mesh, const FusionOptions& o, const FusionGeometry* geometry) {
   Timer timer;
   FusionResult res;
-  RawCues rc = raw_cues(mesh, o);
-  res.coarse_samples = rc.coarse_samples;
+  const RawCues rc = raw_cues(mesh, o, geometry ? &FusionGeometryAccess::of(*geometry).cues : nullptr);
+  const double ahead = geometry ? FusionGeometryAccess::of(*geometry).seconds : 0.0;
+  res.coarse_samples = rc.geo->coarse_samples;
   const std::size_t nv = mesh.n_vertices();
   // Σ w_k cue_k with the patch cues summed first and smoothed once (the smoothing is linear: the
   // same map as smoothing each, fusion_cues, to rounding)
@@ -826,7 +886,7 @@ FusionResult fuse(Mesh& mesh, const FusionOptions& o) {
   }
   smooth_patch_cue(mesh, rc, patch_part);
   for (std::size_t i = 0; i < nv; ++i) s[i] += patch_part[i];
-  const std::vector<char>& active = rc.active;
+  const std::vector<char>& active = rc.geo->active;
   minmax_normalise(s, active, &res.min_value, &res.max_value);
   // keep the chain's map (unless an earlier fusion already did) and write the fused one
   const auto hs = props::get_or_add(mesh, props::saliency);
@@ -849,10 +909,19 @@ FusionResult fuse(Mesh& mesh, const FusionOptions& o) {
       .result("max_value", res.max_value);
   store_run_record(mesh, rec);
   std::ostringstream msg;
-  msg << "fusion: " << kFusionCues << " cues, coarse descriptors at " << res.coarse_samples << " vertices, "
-      << timer.seconds() << " s";
+  msg << "fusion: " << kFusionCues << " cues, coarse descriptors at " << res.coarse_samples << " vertices, ";
+  if (geometry) msg << ahead << " s ahead + ";
+  msg << timer.seconds() << " s";
   log_info(msg.str());
   return res;
+}
+
+}  // namespace
+
+FusionResult fuse(Mesh& mesh, const FusionOptions& o) { return fuse_with(mesh, o, nullptr); }
+
+FusionResult fuse(Mesh& mesh, const FusionOptions& o, const FusionGeometry& geometry) {
+  return fuse_with(mesh, o, &geometry);
 }
 
 FusionNormalEquations fusion_normal_equations(const std::vector<double>& X, const std::vector<double>& g) {

@@ -8,14 +8,32 @@ namespace {
 std::atomic<int> g_level{static_cast<int>(LogLevel::Warning)};
 std::mutex g_mutex;
 thread_local std::shared_ptr<const ProgressSink> t_sink;  // ProgressSinkScope
+thread_local std::vector<std::string>* t_capture = nullptr;  // LogCapture
 
-void emit(const std::string& line) {
+void write_line(const std::string& line) {
   std::lock_guard<std::mutex> lock(g_mutex);
   std::fputs(line.c_str(), stderr);
   std::fputc('\n', stderr);
   std::fflush(stderr);
 }
+
+void emit(const std::string& line) {
+  if (t_capture) t_capture->push_back(line);
+  else write_line(line);
+}
 }  // namespace
+
+LogCapture::LogCapture() : previous_(t_capture) { t_capture = &lines_; }
+LogCapture::~LogCapture() { t_capture = previous_; }
+std::vector<std::string> LogCapture::release() {
+  std::vector<std::string> out;
+  out.swap(lines_);
+  return out;
+}
+
+void write_log_lines(const std::vector<std::string>& lines) {
+  for (const std::string& line : lines) write_line(line);
+}
 
 void set_log_level(LogLevel level) { g_level = static_cast<int>(level); }
 LogLevel log_level() { return static_cast<LogLevel>(g_level.load()); }

@@ -71,8 +71,9 @@ void label_isolated(const detail::VertexGraph& g, std::vector<int>& segment, std
   std::vector<Vec3> points(surface.size());
   double mean_edge = 0;
   for (std::size_t i = 0; i < surface.size(); ++i) points[i] = g.point[surface[i]];
-  for (double l : g.length) mean_edge += l;
-  mean_edge = g.length.empty() ? 0.0 : mean_edge / static_cast<double>(g.length.size());
+  for (int v = 0; v < g.n(); ++v)
+    for (int k = g.start[v]; k < g.start[v + 1]; ++k) mean_edge += g.length(v, k);
+  mean_edge = g.adj.empty() ? 0.0 : mean_edge / static_cast<double>(g.adj.size());
   Vec3 lo = points[0], hi = points[0];
   for (const Vec3& p : g.point) lo.minimize(p), hi.maximize(p);
   const double extent = (hi - lo).norm();
@@ -94,27 +95,70 @@ void label_isolated(const detail::VertexGraph& g, std::vector<int>& segment, std
 
 }  // namespace
 
-SegmentResult segment(Mesh& mesh, const SegmentOptions& o) {
+struct SegmentPlan::Impl {
+  SegmentOptions options;
+  std::size_t n_vertices = 0, n_faces = 0;
+  detail::VertexGraph graph;
+  detail::SegmentsInfo info;
+  std::vector<int> segment_id;
+  double seconds = 0;  // the graph and the Ncut
+  bool done = false;
+};
+
+SegmentPlan::SegmentPlan(const Mesh& mesh, const SegmentOptions& o) : impl_(std::make_unique<Impl>()) {
   check_options(o);
-  validate_stage_inputs(mesh, "segment");
-  const int dim = descriptor_length(mesh);
   if (mesh.n_faces() == 0) throw InputError("segment: the mesh has no faces");
+  Timer timer;
+  impl_->options = o;
+  impl_->n_vertices = mesh.n_vertices();
+  impl_->n_faces = mesh.n_faces();
+  impl_->graph = detail::build_vertex_graph(mesh, o);
+  impl_->seconds = timer.seconds();
+}
+
+SegmentPlan::SegmentPlan(SegmentPlan&&) noexcept = default;
+SegmentPlan& SegmentPlan::operator=(SegmentPlan&&) noexcept = default;
+SegmentPlan::~SegmentPlan() = default;
+
+const SegmentOptions& SegmentPlan::options() const { return impl_->options; }
+
+void SegmentPlan::ncut() {
+  if (impl_->done) return;
+  Timer timer;
+  impl_->segment_id = detail::ncut_segments(impl_->graph, impl_->options, impl_->info);
+  impl_->seconds += timer.seconds();
+  impl_->done = true;
+}
+
+struct SegmentPlanAccess {
+  static SegmentPlan::Impl& of(SegmentPlan& plan) { return *plan.impl_; }
+};
+
+namespace {
+
+// The patches and the stored ids, from a plan; the descriptors validated, of length dim.
+SegmentResult segment_with(Mesh& mesh, SegmentPlan& plan, int dim) {
+  const SegmentOptions& o = plan.options();
+  auto& p = SegmentPlanAccess::of(plan);
+  if (mesh.n_vertices() != p.n_vertices || mesh.n_faces() != p.n_faces)
+    throw InputError("segment: the mesh has " + std::to_string(mesh.n_vertices()) + " vertices and " +
+                     std::to_string(mesh.n_faces()) + " faces, its plan was made for " +
+                     std::to_string(p.n_vertices) + " and " + std::to_string(p.n_faces));
+  plan.ncut();
+  const detail::VertexGraph& g = p.graph;
+  std::vector<int> segment_id = p.segment_id;
 
   SegmentResult result;
-  Timer timer;
-  const detail::VertexGraph g = detail::build_vertex_graph(mesh, o);
-  detail::SegmentsInfo info;
-  std::vector<int> segment_id = detail::ncut_segments(g, o, info);
-  result.segments = info.count;
-  result.components = info.components;
-  result.coarse_nodes = info.coarse_nodes;
+  result.segments = p.info.count;
+  result.components = p.info.components;
+  result.coarse_nodes = p.info.coarse_nodes;
   result.ncut = detail::ncut_of(g, segment_id);
-  result.seconds_segments = timer.seconds();
+  result.seconds_segments = p.seconds;
 
   Timer patch_timer;
   // made only now, so that it is not held through the Ncut solve (the stage's peak of memory)
   const std::vector<float> z = descriptor_matrix(mesh, dim);
-  std::vector<int> patch_id = detail::grow_patches(g, segment_id, info.count, z, dim, o, result.patches);
+  std::vector<int> patch_id = detail::grow_patches(g, segment_id, p.info.count, z, dim, o, result.patches);
   label_isolated(g, segment_id, patch_id);
   result.seconds_patches = patch_timer.seconds();
 
@@ -155,6 +199,21 @@ SegmentResult segment(Mesh& mesh, const SegmentOptions& o) {
   return result;
 }
 
+}  // namespace
+
+SegmentResult segment(Mesh& mesh, const SegmentOptions& o) {
+  check_options(o);
+  validate_stage_inputs(mesh, "segment");
+  const int dim = descriptor_length(mesh);
+  SegmentPlan plan(mesh, o);
+  return segment_with(mesh, plan, dim);
+}
+
+SegmentResult segment(Mesh& mesh, SegmentPlan& plan) {
+  validate_stage_inputs(mesh, "segment");
+  return segment_with(mesh, plan, descriptor_length(mesh));
+}
+
 double ncut_value(const Mesh& mesh, const std::vector<int>& labels, const SegmentOptions& o) {
   if (labels.size() != mesh.n_vertices())
     throw InputError("ncut_value: " + std::to_string(labels.size()) + " labels for " +
@@ -174,7 +233,7 @@ std::vector<int> geodesic_voronoi(const Mesh& mesh, int parts) {
   // every component needs a seed of its own, or its vertices would stay unlabelled
   parts = std::max(parts, detail::connected_pieces(g, on_face, component));
   std::vector<detail::SeedNode> node = detail::seed_nodes(on_face);
-  detail::farthest_point_seeds(g, g.length, nodes, 0, parts, node);
+  detail::farthest_point_seeds(g, detail::EdgeCost{}, nodes, 0, parts, node);
   std::vector<int> nearest(g.n(), -1);
   for (int v : nodes) nearest[v] = node[v].nearest;
   return nearest;

@@ -31,7 +31,6 @@ VertexGraph build_vertex_graph(const Mesh& mesh, const SegmentOptions& o) {
   const double mean = mesh.n_edges() ? sum / static_cast<double>(mesh.n_edges()) : 0.0;
   // a mesh whose normals are all equal (a plane) has no preferred cut: every weight is 1
   const double scale = mean > 0 ? o.eta / mean : 0.0;
-  g.length.resize(g.adj.size());
   g.weight.resize(g.adj.size());
 #pragma omp parallel for schedule(static)
   for (int v = 0; v < n; ++v)
@@ -40,7 +39,6 @@ VertexGraph build_vertex_graph(const Mesh& mesh, const SegmentOptions& o) {
       const Vec3 dp = g.point[u] - g.point[v], dn = normal[u] - normal[v];
       // normals turn towards each other across a concave edge: (n_u − n_v)·(p_u − p_v) < 0
       const double factor = OpenMesh::dot(dn, dp) < 0 ? o.concave_factor : 1.0;
-      g.length[k] = dp.norm();
       g.weight[k] = std::exp(-scale * factor * dn.sqrnorm());
     }
 
@@ -80,14 +78,18 @@ std::vector<SeedNode> seed_nodes(const std::vector<int>& region_of) {
   return state;
 }
 
-RegionGraph region_graph(const VertexGraph& g, const std::vector<double>& edge_cost,
+RegionGraph region_graph(const VertexGraph& g, const EdgeCost& edge_cost,
                          const std::vector<int>& nodes, int region, std::vector<SeedNode>& node) {
   RegionGraph r;
   const int m = static_cast<int>(nodes.size());
   r.vertex = nodes;
   for (int l = 0; l < m; ++l) node[nodes[l]].nearest = l;
   if (m == g.n()) {  // sorted and all of g's vertices: the identity
-    r.start = g.start.data(), r.adj = g.adj.data(), r.cost = edge_cost.data();
+    r.start = g.start.data(), r.adj = g.adj.data();
+    r.own_cost.resize(g.adj.size());
+    for (int v = 0; v < m; ++v)
+      for (int k = g.start[v]; k < g.start[v + 1]; ++k) r.own_cost[static_cast<std::size_t>(k)] = edge_cost(g, v, k);
+    r.cost = r.own_cost.data();
     return r;
   }
   std::size_t edges = 0;
@@ -101,7 +103,7 @@ RegionGraph region_graph(const VertexGraph& g, const std::vector<double>& edge_c
       const int u = g.adj[k];
       if (node[u].region != region) continue;
       r.own_adj.push_back(node[u].nearest);
-      r.own_cost.push_back(edge_cost[k]);
+      r.own_cost.push_back(edge_cost(g, v, k));
     }
     r.own_start[l + 1] = static_cast<int>(r.own_adj.size());
   }
@@ -310,38 +312,48 @@ std::vector<int> farthest_point_seeds(const RegionGraph& r, int count, std::vect
   return seeds_in_order(r, count, node, nullptr, nullptr);
 }
 
-std::vector<int> farthest_point_seeds(const VertexGraph& g, const std::vector<double>& edge_cost,
+std::vector<int> farthest_point_seeds(const VertexGraph& g, const EdgeCost& edge_cost,
                                       const std::vector<int>& nodes, int region, int count,
                                       std::vector<SeedNode>& node, int renumber_from) {
   if (nodes.empty() || count <= 0) return {};
-  const RegionGraph r = region_graph(g, edge_cost, nodes, region, node);
   std::vector<SeedNode> state;
+  const int m = static_cast<int>(nodes.size());
   // A large region (a big mesh, or a big component of one) is swept in Morton order of its
   // points, so that an edge's two ends sit close in memory (a subdivided mesh stores them a level
   // apart, and the sweeps read every node about ln(count) times): the same seeds and partition.
-  if (r.size() >= renumber_from) {
-    const int m = r.size();
+  // Its rows are copied from g in that order, with the region graph's local ids (l: the l-th
+  // node) and costs, without making the region graph itself.
+  if (m >= renumber_from) {
+    for (int l = 0; l < m; ++l) node[nodes[l]].nearest = l;  // local ids, as region_graph sets them
     std::vector<int> order;
-    {
+    if (m == g.n()) {  // sorted and all of g's vertices: their points are g's
+      order = morton_order(g.point.data(), m);
+    } else {
       std::vector<Vec3> at(static_cast<std::size_t>(m));
-      for (int l = 0; l < m; ++l) at[l] = g.point[r.vertex[l]];
+      for (int l = 0; l < m; ++l) at[l] = g.point[nodes[l]];
       order = morton_order(at.data(), m);
     }
     std::vector<int> pos(static_cast<std::size_t>(m));
     for (int j = 0; j < m; ++j) pos[order[j]] = j;
+    std::size_t edges = 0;
+    for (int v : nodes) edges += static_cast<std::size_t>(g.start[v + 1] - g.start[v]);
     RegionGraph b;
     b.own_start.assign(static_cast<std::size_t>(m) + 1, 0);
-    b.own_adj.resize(static_cast<std::size_t>(r.start[m]));
-    b.own_cost.resize(static_cast<std::size_t>(r.start[m]));
+    b.own_adj.reserve(edges);
+    b.own_cost.reserve(edges);
     for (int j = 0; j < m; ++j) {
-      const int l = order[j];
-      int o = b.own_start[j];
-      for (int k = r.start[l]; k < r.start[l + 1]; ++k, ++o) b.own_adj[o] = pos[r.adj[k]], b.own_cost[o] = r.cost[k];
-      b.own_start[j + 1] = o;
+      const int v = nodes[order[j]];
+      for (int k = g.start[v]; k < g.start[v + 1]; ++k) {
+        const int u = g.adj[k];
+        if (node[u].region != region) continue;
+        b.own_adj.push_back(pos[node[u].nearest]);
+        b.own_cost.push_back(edge_cost(g, v, k));
+      }
+      b.own_start[j + 1] = static_cast<int>(b.own_adj.size());
     }
     b.start = b.own_start.data(), b.adj = b.own_adj.data(), b.cost = b.own_cost.data();
     b.vertex.resize(static_cast<std::size_t>(m));  // not increasing: the ties go by `order`
-    for (int j = 0; j < m; ++j) b.vertex[j] = r.vertex[order[j]];
+    for (int j = 0; j < m; ++j) b.vertex[j] = nodes[order[j]];
     std::vector<int> seeds = seeds_in_order(b, count, state, order.data(), pos.data());
     for (int j = 0; j < m; ++j) {  // the nodes' region entries are untouched: still `region`
       SeedNode& out = node[b.vertex[j]];
@@ -350,6 +362,7 @@ std::vector<int> farthest_point_seeds(const VertexGraph& g, const std::vector<do
     for (int& s : seeds) s = b.vertex[s];
     return seeds;
   }
+  const RegionGraph r = region_graph(g, edge_cost, nodes, region, node);
   if (r.size() == g.n()) {  // the identity: sample in `node` itself (16 bytes a vertex less)
     state.swap(node);
     std::vector<int> seeds = farthest_point_seeds(r, count, state);

@@ -11,15 +11,17 @@ namespace meshsal {
 namespace detail {
 
 /// The mesh's vertex adjacency as compressed rows: the neighbours of v are
-/// adj[start[v]] .. adj[start[v+1]-1], with one `length` and one `weight` per entry.
+/// adj[start[v]] .. adj[start[v+1]-1], with one `weight` per entry.
 struct VertexGraph {
   std::vector<int> start, adj;
-  std::vector<double> length;  ///< Euclidean edge length
   std::vector<double> weight;  ///< Ncut affinity exp(−η‖Δn‖²/mean)
   std::vector<double> area;    ///< vertex area: a third of the incident faces' areas
   std::vector<Vec3> point;
   int n() const { return static_cast<int>(start.size()) - 1; }
   bool isolated(int v) const { return start[v] == start[v + 1]; }
+  /// The Euclidean length of v's edge k (adj[k], k in v's row), computed where it is read
+  /// rather than stored (8 bytes an edge entry: 100 MB at 2 M vertices).
+  double length(int v, int k) const { return (point[static_cast<std::size_t>(adj[k])] - point[static_cast<std::size_t>(v)]).norm(); }
 };
 
 VertexGraph build_vertex_graph(const Mesh& mesh, const SegmentOptions& options);
@@ -38,6 +40,17 @@ struct SeedNode {
   int region = -1;
 };
 
+/// The cost of a sweep's edge: v's entry k (an index into g.adj), computed where it is read, so
+/// that no array of every edge's cost is held beside the graph (100 MB at 2 M vertices): the
+/// edge's length (crease < 0), or the supervertices' metric length · (1 + crease · (1 − weight)).
+struct EdgeCost {
+  double crease = -1;
+  double operator()(const VertexGraph& g, int v, int k) const {
+    const double l = g.length(v, k);
+    return crease < 0 ? l : l * (1 + crease * (1 - g.weight[static_cast<std::size_t>(k)]));
+  }
+};
+
 /// One SeedNode per vertex, with region = region_of[v].
 std::vector<SeedNode> seed_nodes(const std::vector<int>& region_of);
 
@@ -45,7 +58,7 @@ std::vector<SeedNode> seed_nodes(const std::vector<int>& region_of);
 /// region, so that the geodesic sweeps over a part of the mesh read compact arrays (a segment's
 /// vertices are spread over the whole mesh's arrays) and still break every tie between equal
 /// distances towards the lower vertex id. Only the edges inside the region are kept, in g's order.
-/// A region of every vertex of g is g itself: its rows are read in place, not copied.
+/// A region of every vertex of g is g itself: its rows are read in place, not copied (its costs are).
 struct RegionGraph {
   std::vector<int> vertex;  ///< local id -> vertex id of g (increasing)
   const int* start = nullptr;  ///< compressed rows over local ids: start[0..size()]
@@ -66,7 +79,7 @@ struct RegionGraph {
 /// The subgraph of `nodes` (sorted vertex ids: every vertex with node[v].region == region).
 /// node[v].nearest of those vertices is used as scratch (it holds the local id on return); no
 /// other entry is touched, so calls on disjoint regions may run concurrently on one array.
-RegionGraph region_graph(const VertexGraph& g, const std::vector<double>& edge_cost,
+RegionGraph region_graph(const VertexGraph& g, const EdgeCost& edge_cost,
                          const std::vector<int>& nodes, int region, std::vector<SeedNode>& node);
 
 /// Geodesic farthest-point sampling over a region graph. Returns min(count, size()) seeds (local
@@ -81,9 +94,10 @@ std::vector<int> farthest_point_seeds(const RegionGraph& r, int count, std::vect
 /// disjoint regions may run concurrently on one array.
 /// Regions of `renumber_from` nodes or more are swept in another order for memory locality
 /// (the result is the same; the parameter is there for the tests).
-std::vector<int> farthest_point_seeds(const VertexGraph& g, const std::vector<double>& edge_cost,
+std::vector<int> farthest_point_seeds(const VertexGraph& g, const EdgeCost& edge_cost,
                                       const std::vector<int>& nodes, int region, int count,
                                       std::vector<SeedNode>& node, int renumber_from = 65536);
+
 
 /// label[i] = the column of the largest entry of row i of X·R (the first of equal ones), for X
 /// n × k and R k × k, both column-major, without storing X·R (the Yu–Shi discretisation's step).

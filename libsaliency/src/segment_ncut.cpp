@@ -219,7 +219,7 @@ int clean_up(const VertexGraph& g, std::vector<int>& label, double min_area) {
   for (int v = 0; v < g.n(); ++v)
     for (int e = g.start[v]; e < g.start[v + 1]; ++e) {
       const int p = piece[v], q = piece[g.adj[e]];
-      if (p != q) border[p][q] += g.length[e];
+      if (p != q) border[p][q] += g.length(v, e);
     }
   std::vector<int> parent(n_pieces);
   std::iota(parent.begin(), parent.end(), 0);
@@ -345,9 +345,7 @@ std::vector<int> ncut_segments(const VertexGraph& g, const SegmentOptions& o, Se
 
   // supervertices grow in a metric where crossing a crease is long, so that cells stop at
   // creases and the projected segment boundaries can follow them
-  std::vector<double> cell_cost(g.adj.size());
-  for (std::size_t e = 0; e < g.adj.size(); ++e)
-    cell_cost[e] = g.length[e] * (1 + o.crease_cost * (1 - g.weight[e]));
+  const EdgeCost cell_cost{o.crease_cost};  // length·(1 + crease_cost·(1 − w)), edge by edge
   std::vector<int> label(n, -1), local(n, -1);
   std::vector<SeedNode> node;  // made for the first multilevel component
   std::vector<int> cell(n);

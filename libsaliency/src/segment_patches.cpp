@@ -24,14 +24,15 @@ double median_descriptor_gradient(const VertexGraph& g, const std::vector<float>
   for (int v = 0; v < g.n(); ++v)
     for (int e = g.start[v]; e < g.start[v + 1]; ++e) {
       const int u = g.adj[e];
-      if (u <= v || !(g.length[e] > 0)) continue;
+      const double length = g.length(v, e);
+      if (u <= v || !(length > 0)) continue;
       double d2 = 0;
       for (int c = 0; c < dim; ++c) {
         const double d = static_cast<double>(z[static_cast<std::size_t>(u) * dim + c]) -
                          z[static_cast<std::size_t>(v) * dim + c];
         d2 += d * d;
       }
-      gradient.push_back(std::sqrt(d2) / g.length[e]);
+      gradient.push_back(std::sqrt(d2) / length);
     }
   if (gradient.empty()) return 0.0;
   return kth_smallest(gradient, gradient.size() / 2);
@@ -52,7 +53,7 @@ struct DescriptorCache {
 void segment_patches(const VertexGraph& g, int s, const std::vector<int>& members, int count,
                      const std::vector<float>& z_all, int dim, double alpha, int iterations,
                      std::vector<SeedNode>& node) {
-  const RegionGraph r = region_graph(g, g.length, members, s, node);
+  const RegionGraph r = region_graph(g, EdgeCost{}, members, s, node);
   const int m = r.size();
   std::vector<SeedNode> state;
   std::vector<int> centre = farthest_point_seeds(r, count, state);

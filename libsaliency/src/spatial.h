@@ -20,6 +20,8 @@ public:
   void for_each_within(const Vec3& q, double radius, F&& f) const;
   /// Points in grid order (use as a cache-friendly processing order).
   const std::vector<int>& order() const { return order_; }
+  /// The points in that order: sorted_points()[k] is points[order()[k]].
+  const std::vector<Vec3>& sorted_points() const { return sorted_; }
   /// Cells: cell c holds order()[cell_begin(c) .. cell_begin(c + 1)).
   std::size_t n_cells() const { return start_.size() - 1; }
   int cell_begin(std::size_t c) const { return start_[c]; }

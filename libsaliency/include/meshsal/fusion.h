@@ -52,6 +52,7 @@
 
 #include <array>
 #include <cstddef>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
@@ -135,6 +136,29 @@ std::vector<double> fusion_cues(const Mesh& mesh, const FusionOptions& options =
 /// `meshsal.saliency_chain`) by the fused map in [0,1]; stores `meshsal.run.fusion`. Throws
 /// OptionError for non-finite weights or options, MissingPropertyError as fusion_cues.
 FusionResult fuse(Mesh& mesh, const FusionOptions& options = {});
+
+/// The fusion's cues that read only the mesh's geometry (the coarse descriptors, the two
+/// protrusions, |H|: most of the fusion's time), computed ahead, for a caller with other work to
+/// overlap them with (the all-in-one job computes them while the Ncut runs on a thread of its
+/// own). The constructor needs no stage's property (OptionError for bad options, InputError as
+/// describe for a mesh without extent); it only reads the mesh, so other threads may read it
+/// meanwhile. fuse(mesh, options, geometry) is fuse(mesh, options) with these cues: the same bits.
+/// There the mesh must have the same vertex and face counts (InputError otherwise; its points and
+/// faces must not have changed), and `options` the same radii, sample counts and share spacing
+/// (OptionError otherwise; the weights may differ).
+class FusionGeometry {
+ public:
+  explicit FusionGeometry(const Mesh& mesh, const FusionOptions& options = {});
+  FusionGeometry(FusionGeometry&&) noexcept;
+  FusionGeometry& operator=(FusionGeometry&&) noexcept;
+  ~FusionGeometry();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  friend struct FusionGeometryAccess;
+};
+FusionResult fuse(Mesh& mesh, const FusionOptions& options, const FusionGeometry& geometry);
 
 /// Ridge least squares for the weights: `cues[m]` is mesh m's cue matrix (rows = vertices,
 /// z-scored as fusion_cues gives them, in any vertex order) and `target[m]` its ground truth in

@@ -12,6 +12,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <vector>
 
 namespace meshsal {
 
@@ -23,6 +24,25 @@ LogLevel log_level();
 void log_warning(const std::string& message);  ///< "meshsal: warning: <message>"
 void log_info(const std::string& message);     ///< "meshsal: <message>"
 void log_debug(const std::string& message);    ///< "meshsal: <message>" at Debug level
+
+/// Holds the lines the calling thread logs while it lives instead of writing them, for work run
+/// ahead on a thread of its own whose messages belong later (the job's Ncut runs beside describe:
+/// its warnings come after describe's lines, and not at all when describe fails). Lines are kept
+/// whole, with their level already applied; release() hands them over (and keeps holding new
+/// ones), write_log_lines writes them as they would have been written.
+class LogCapture {
+public:
+  LogCapture();
+  ~LogCapture();  ///< stops holding; lines not released are dropped
+  LogCapture(const LogCapture&) = delete;
+  LogCapture& operator=(const LogCapture&) = delete;
+  std::vector<std::string> release();
+
+private:
+  std::vector<std::string> lines_;
+  std::vector<std::string>* previous_;
+};
+void write_log_lines(const std::vector<std::string>& lines);
 
 /// Where a long loop's progress also goes, whatever the log level (the Python binding's
 /// `progress=` callback): `sink(label, fraction)` at each tenth (0.1 ... 0.9) and with 1 when the

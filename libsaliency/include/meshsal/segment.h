@@ -50,6 +50,7 @@
 
 #include <meshsal/mesh.h>
 
+#include <memory>
 #include <vector>
 
 namespace meshsal {
@@ -94,6 +95,34 @@ struct SegmentResult {
 /// options, InputError on a mesh without faces or with descriptors of unequal lengths,
 /// SolverError when the eigensolver fails.
 SegmentResult segment(Mesh& mesh, const SegmentOptions& options = {});
+
+/// segment() in three steps, for a caller with other work to do meanwhile (the all-in-one job
+/// runs the Ncut on a thread of its own while describe and the fusion's geometric cues run):
+///  1. `SegmentPlan plan(mesh, options)` checks the options and copies the mesh graph (points,
+///     faces, normals: the segments need no descriptors). OptionError, or InputError on a mesh
+///     without faces.
+///  2. `plan.ncut()` computes the Ncut segments on that copy: it reads no mesh, so it may run on
+///     another thread while the mesh changes (properties added), and only one thread may call it.
+///     A second call does nothing. SolverError as segment().
+///  3. `segment(mesh, plan)` (runs ncut() first if it has not run) grows the patches from
+///     `meshsal.zernike` and stores what segment(mesh, plan's options) stores: the same bits.
+///     The mesh must be the one the plan was made from, with its points and faces unchanged
+///     (InputError when its vertex or face count differs); errors as segment().
+class SegmentPlan {
+ public:
+  explicit SegmentPlan(const Mesh& mesh, const SegmentOptions& options = {});
+  SegmentPlan(SegmentPlan&&) noexcept;
+  SegmentPlan& operator=(SegmentPlan&&) noexcept;
+  ~SegmentPlan();
+  void ncut();
+  const SegmentOptions& options() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  friend struct SegmentPlanAccess;
+};
+SegmentResult segment(Mesh& mesh, SegmentPlan& plan);
 
 /// The k-way Ncut (see above) of a per-vertex partition on the mesh graph built with `options`'
 /// η and concave factor. `labels` has one id ≥ 0 per vertex; isolated vertices are ignored.
