@@ -85,19 +85,20 @@ bool run_job(Mesh& mesh, const JobOptions& job, const FusionOptions& fusion) {
     if (job.method == Method::Lee2005) lee2005(mesh, job.lee);
     else curvature_saliency(mesh);
   } else {
-    // The Ncut segments need only the geometry, and their solve is mostly sequential: their graph
-    // is copied now and the Ncut runs on a thread of its own while describe and the fusion's
-    // geometric cues (parallel loops) run. With one thread (-j 1) everything runs in turn. The
-    // same bits either way (each part is deterministic and reads what it read before); errors
-    // come in the stages' order.
+    // The Ncut segments need only the geometry, and their solve is mostly sequential: with more
+    // than one thread, their graph is copied now and the Ncut runs on a thread of its own while
+    // describe and the fusion's geometric cues (parallel loops) run. With one thread (-j 1) the
+    // stages run in turn, as before, holding nothing ahead. The same bits either way (each part
+    // is deterministic and reads what it read before); errors come in the stages' order.
     std::exception_ptr plan_error, geometry_error;
-    std::optional<SegmentPlan> plan = ahead([&] { return SegmentPlan(mesh, job.segment); }, plan_error);
+    std::optional<SegmentPlan> plan;
+    if (several_threads()) plan = ahead([&] { return SegmentPlan(mesh, job.segment); }, plan_error);
     struct Ran {
       std::vector<std::string> log;  // its lines, written where the segment stage's belong
       std::exception_ptr error;
     };
     std::future<Ran> ncut;  // after `plan`: destroyed (joined) first
-    if (plan && several_threads()) {
+    if (plan) {
       try {
         ncut = std::async(std::launch::async, [&p = *plan] {
           Ran ran;
@@ -117,14 +118,16 @@ bool run_job(Mesh& mesh, const JobOptions& job, const FusionOptions& fusion) {
     describe(mesh, job.describe);
     stage_done("describe");
     std::optional<FusionGeometry> geometry;
-    if (job.fusion.enabled()) geometry = ahead([&] { return FusionGeometry(mesh, fusion); }, geometry_error);
+    if (job.fusion.enabled() && ncut.valid())  // ahead only while the Ncut runs beside it
+      geometry = ahead([&] { return FusionGeometry(mesh, fusion); }, geometry_error);
     if (ncut.valid()) {
       const Ran ran = ncut.get();
       write_log_lines(ran.log);
       if (ran.error) std::rethrow_exception(ran.error);
     }
     if (plan_error) std::rethrow_exception(plan_error);
-    segment(mesh, *plan);
+    if (plan) segment(mesh, *plan);
+    else segment(mesh, job.segment);
     plan.reset();  // the graph's memory
     stage_done("segment");
     saliency(mesh, job.saliency);
@@ -132,7 +135,8 @@ bool run_job(Mesh& mesh, const JobOptions& job, const FusionOptions& fusion) {
     smooth(mesh, job.smooth);
     if (job.fusion.enabled()) {
       if (geometry_error) std::rethrow_exception(geometry_error);
-      fuse(mesh, fusion, *geometry);
+      if (geometry) fuse(mesh, fusion, *geometry);
+      else fuse(mesh, fusion);
     }
   }
   if (job.prior.enabled()) height_prior(mesh, job.prior.options());

@@ -84,7 +84,8 @@ struct SegmentResult {
   double ncut = 0.0;          ///< k-way normalized cut of the segments on the mesh graph
   int components = 0;         ///< connected components of the vertices on faces
   int coarse_nodes = 0;       ///< supervertices used by the multilevel scheme (0 = none)
-  double seconds_segments = 0.0;  ///< wall time of the segment part (not stored in the file)
+  double seconds_segments = 0.0;  ///< wall time of the graph and the Ncut (beside other work when a
+                                  ///< SegmentPlan's ncut() ran on another thread; not stored in the file)
   double seconds_patches = 0.0;   ///< wall time of the patch part (not stored in the file)
 };
 
