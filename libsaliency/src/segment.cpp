@@ -56,9 +56,11 @@ int descriptor_length(const Mesh& mesh) {
 std::vector<float> descriptor_matrix(const Mesh& mesh, int dim) {
   const auto h = props::require(mesh, props::zernike, "segment");
   std::vector<float> z(mesh.n_vertices() * static_cast<std::size_t>(dim));
-  for (auto v : mesh.vertices()) {
-    const std::vector<float>& d = mesh.property(h, v);
-    std::copy(d.begin(), d.end(), z.begin() + static_cast<std::ptrdiff_t>(v.idx()) * dim);
+  const int n = static_cast<int>(mesh.n_vertices());
+#pragma omp parallel for schedule(static, 4096)
+  for (int i = 0; i < n; ++i) {  // each vertex its own row
+    const std::vector<float>& d = mesh.property(h, Mesh::VertexHandle(i));
+    std::copy(d.begin(), d.end(), z.begin() + static_cast<std::ptrdiff_t>(i) * dim);
   }
   return z;
 }

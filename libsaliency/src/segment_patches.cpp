@@ -18,22 +18,35 @@ namespace {
 
 // Median of ‖z_u − z_v‖ / |uv| over the mesh's edges: how fast descriptors typically change
 // along the surface; 0 when they do not change (or no edge has a length).
+// In parallel, each edge's value computed as one thread would (the median is a value: the order
+// they are stored in does not change it).
 double median_descriptor_gradient(const VertexGraph& g, const std::vector<float>& z, int dim) {
-  std::vector<double> gradient;
-  gradient.reserve(g.adj.size() / 2);
-  for (int v = 0; v < g.n(); ++v)
+  const int n = g.n();
+  auto counted = [&](int v, int e) { return g.adj[e] > v && g.length(v, e) > 0; };
+  std::vector<std::size_t> first(static_cast<std::size_t>(n) + 1, 0);  // vertex v's values from first[v]
+#pragma omp parallel for schedule(static, 4096)
+  for (int v = 0; v < n; ++v) {
+    std::size_t c = 0;
+    for (int e = g.start[v]; e < g.start[v + 1]; ++e) c += counted(v, e);
+    first[static_cast<std::size_t>(v) + 1] = c;
+  }
+  for (int v = 0; v < n; ++v) first[static_cast<std::size_t>(v) + 1] += first[static_cast<std::size_t>(v)];
+  std::vector<double> gradient(first[static_cast<std::size_t>(n)]);
+#pragma omp parallel for schedule(static, 4096)
+  for (int v = 0; v < n; ++v) {
+    std::size_t at = first[static_cast<std::size_t>(v)];
     for (int e = g.start[v]; e < g.start[v + 1]; ++e) {
+      if (!counted(v, e)) continue;
       const int u = g.adj[e];
-      const double length = g.length(v, e);
-      if (u <= v || !(length > 0)) continue;
       double d2 = 0;
       for (int c = 0; c < dim; ++c) {
         const double d = static_cast<double>(z[static_cast<std::size_t>(u) * dim + c]) -
                          z[static_cast<std::size_t>(v) * dim + c];
         d2 += d * d;
       }
-      gradient.push_back(std::sqrt(d2) / length);
+      gradient[at++] = std::sqrt(d2) / g.length(v, e);
     }
+  }
   if (gradient.empty()) return 0.0;
   return kth_smallest(gradient, gradient.size() / 2);
 }
