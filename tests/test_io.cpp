@@ -4,6 +4,7 @@
 #include <meshsal/error.h>
 #include <meshsal/export.h>
 #include <meshsal/io.h>
+#include <meshsal/log.h>
 #include <meshsal/properties.h>
 
 #include <dirent.h>
@@ -12,6 +13,9 @@
 #include <cmath>
 #include <fstream>
 #include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
 
 using namespace meshsal;
 using namespace meshsal::test;
@@ -294,4 +298,39 @@ TEST_CASE("docs/om-contract.md lists every property of the contract header") {
     CHECK(p.name.rfind("meshsal.", 0) == 0);
     CHECK(p.name[1] != ':');
   }
+}
+
+TEST_CASE("LogCapture holds its own thread's lines as they would be written, nested captures apart") {
+  const LogLevel level = log_level();
+  set_log_level(LogLevel::Info);
+  std::vector<std::string> held, other, after, inner_lines, outer_lines;
+  {
+    LogCapture capture;
+    log_warning("first");
+    log_debug("below the level");
+    log_info("second");
+    // another thread's lines are not this capture's (there, a capture of its own holds them)
+    std::thread t([&other] {
+      LogCapture own;
+      log_info("another thread's");
+      other = own.release();
+    });
+    t.join();
+    held = capture.release();
+    log_info("after the release");
+    after = capture.release();
+    {
+      LogCapture inner;
+      log_warning("inner");
+      inner_lines = inner.release();
+    }
+    log_warning("outer");
+    outer_lines = capture.release();
+  }
+  set_log_level(level);
+  CHECK(held == std::vector<std::string>{"meshsal: warning: first", "meshsal: second"});
+  CHECK(other == std::vector<std::string>{"meshsal: another thread's"});
+  CHECK(after == std::vector<std::string>{"meshsal: after the release"});
+  CHECK(inner_lines == std::vector<std::string>{"meshsal: warning: inner"});
+  CHECK(outer_lines == std::vector<std::string>{"meshsal: warning: outer"});
 }
