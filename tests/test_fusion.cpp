@@ -241,6 +241,8 @@ TEST_CASE("the geometric cues made ahead, beside another thread's work, give fus
   CHECK_THROWS_AS(FusionGeometry(base, r), OptionError);
   Mesh bare = base;
   CHECK_THROWS_AS(fuse(bare, o, ahead), MissingPropertyError);
+  FusionGeometry taken(base, o), moved = std::move(taken);
+  CHECK_THROWS_AS(fuse(e, o, taken), std::logic_error);  // NOLINT(bugprone-use-after-move): what is tested
 }
 
 TEST_CASE("fusion refuses what it cannot use") {

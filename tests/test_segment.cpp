@@ -527,6 +527,9 @@ TEST_CASE("a SegmentPlan made before describe, its Ncut on another thread, gives
   points.add_vertex(Vec3(0, 0, 0));
   points.add_vertex(Vec3(1, 0, 0));
   CHECK_THROWS_AS(SegmentPlan(points, o), InputError);
+  SegmentPlan moved = std::move(in_turn);
+  CHECK_THROWS_AS(segment(d, in_turn), std::logic_error);  // NOLINT(bugprone-use-after-move): what is tested
+  CHECK_THROWS_AS(in_turn.ncut(), std::logic_error);       // NOLINT(bugprone-use-after-move)
 }
 
 TEST_CASE("several components, isolated vertices and stray triangles all get valid ids") {

@@ -862,7 +862,10 @@ FusionGeometry& FusionGeometry::operator=(FusionGeometry&&) noexcept = default;
 FusionGeometry::~FusionGeometry() = default;
 
 struct FusionGeometryAccess {
-  static const FusionGeometry::Impl& of(const FusionGeometry& g) { return *g.impl_; }
+  static const FusionGeometry::Impl& of(const FusionGeometry& g) {
+    if (!g.impl_) throw std::logic_error("fusion: a FusionGeometry used after it was moved from");
+    return *g.impl_;
+  }
 };
 
 namespace {

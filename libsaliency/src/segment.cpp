@@ -11,6 +11,7 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <stdexcept>
 
 namespace meshsal {
 namespace {
@@ -122,9 +123,13 @@ SegmentPlan::SegmentPlan(SegmentPlan&&) noexcept = default;
 SegmentPlan& SegmentPlan::operator=(SegmentPlan&&) noexcept = default;
 SegmentPlan::~SegmentPlan() = default;
 
-const SegmentOptions& SegmentPlan::options() const { return impl_->options; }
+const SegmentOptions& SegmentPlan::options() const {
+  if (!impl_) throw std::logic_error("segment: a SegmentPlan used after it was moved from");
+  return impl_->options;
+}
 
 void SegmentPlan::ncut() {
+  if (!impl_) throw std::logic_error("segment: a SegmentPlan used after it was moved from");
   if (impl_->done) return;
   Timer timer;
   impl_->segment_id = detail::ncut_segments(impl_->graph, impl_->options, impl_->info);

@@ -145,7 +145,8 @@ FusionResult fuse(Mesh& mesh, const FusionOptions& options = {});
 /// meanwhile. fuse(mesh, options, geometry) is fuse(mesh, options) with these cues: the same bits.
 /// There the mesh must have the same vertex and face counts (InputError otherwise; its points and
 /// faces must not have changed), and `options` the same radii, sample counts and share spacing
-/// (OptionError otherwise; the weights may differ).
+/// (OptionError otherwise; the weights may differ). Cues moved from may only be assigned to or
+/// destroyed (using them is a std::logic_error).
 class FusionGeometry {
  public:
   explicit FusionGeometry(const Mesh& mesh, const FusionOptions& options = {});

@@ -99,9 +99,9 @@ SegmentResult segment(Mesh& mesh, const SegmentOptions& options = {});
 
 /// segment() in three steps, for a caller with other work to do meanwhile (the all-in-one job
 /// runs the Ncut on a thread of its own while describe and the fusion's geometric cues run):
-///  1. `SegmentPlan plan(mesh, options)` checks the options and copies the mesh graph (points,
-///     faces, normals: the segments need no descriptors). OptionError, or InputError on a mesh
-///     without faces.
+///  1. `SegmentPlan plan(mesh, options)` checks the options and builds the vertex graph from the
+///     geometry (points, adjacency, the affinities from the normals, areas: the segments need no
+///     descriptors). OptionError, or InputError on a mesh without faces.
 ///  2. `plan.ncut()` computes the Ncut segments on that copy: it reads no mesh, so it may run on
 ///     another thread while the mesh changes (properties added), and only one thread may call it.
 ///     A second call does nothing. SolverError as segment().
@@ -109,6 +109,7 @@ SegmentResult segment(Mesh& mesh, const SegmentOptions& options = {});
 ///     `meshsal.zernike` and stores what segment(mesh, plan's options) stores: the same bits.
 ///     The mesh must be the one the plan was made from, with its points and faces unchanged
 ///     (InputError when its vertex or face count differs); errors as segment().
+/// A plan moved from may only be assigned to or destroyed (using it is a std::logic_error).
 class SegmentPlan {
  public:
   explicit SegmentPlan(const Mesh& mesh, const SegmentOptions& options = {});
