@@ -36,15 +36,16 @@ double median_descriptor_gradient(const VertexGraph& g, const std::vector<float>
   for (int v = 0; v < n; ++v) {
     std::size_t at = first[static_cast<std::size_t>(v)];
     for (int e = g.start[v]; e < g.start[v + 1]; ++e) {
-      if (!counted(v, e)) continue;
       const int u = g.adj[e];
+      const double length = g.length(v, e);
+      if (u <= v || !(length > 0)) continue;  // counted(v, e), its length kept
       double d2 = 0;
       for (int c = 0; c < dim; ++c) {
         const double d = static_cast<double>(z[static_cast<std::size_t>(u) * dim + c]) -
                          z[static_cast<std::size_t>(v) * dim + c];
         d2 += d * d;
       }
-      gradient[at++] = std::sqrt(d2) / g.length(v, e);
+      gradient[at++] = std::sqrt(d2) / length;
     }
   }
   if (gradient.empty()) return 0.0;
