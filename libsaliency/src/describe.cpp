@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
@@ -388,6 +389,52 @@ void moments_product(int rows, int cols, const double* __restrict w, const doubl
   }
 }
 
+// moments_product's sums with the accumulators in registers, for rows <= 8 K: w column-major with
+// a stride of 8 K rows (rows..8 K - 1 zero), res gets 8 K values. Each lane does what the loop above
+// does for its row (the same products and sums, in the same order, each rounded: no FMA), so the
+// first `rows` values are its bits. Written with Double8 (simd.h) so that the K sums of a block
+// stay in registers (the loop above loads and stores them for every column).
+template <int K>
+__attribute__((always_inline)) inline void moments_product_regs(int rows, int cols, const double* __restrict w, const double* __restrict h,
+                                 double* __restrict res) {
+  using detail::Double8;
+  const int block = cols < 128 ? cols : (rows * static_cast<int>(sizeof(double)) < 32000 ? 16 : 4);
+  Double8 total[K];
+  for (int k = 0; k < K; ++k) total[k] = Double8{};
+  for (int j0 = 0; j0 < cols; j0 += block) {
+    const int j1 = std::min(j0 + block, cols);
+    Double8 acc[K];
+    for (int k = 0; k < K; ++k) acc[k] = Double8{};
+    for (int j = j0; j < j1; ++j) {
+      const double* __restrict col = w + static_cast<std::size_t>(j) * (8 * K);
+      const double hj = h[j];
+      for (int k = 0; k < K; ++k) {
+        Double8 c;
+        std::memcpy(&c, col + 8 * k, sizeof c);
+        acc[k] = c * hj + acc[k];
+      }
+    }
+    for (int k = 0; k < K; ++k) total[k] += acc[k];
+  }
+  std::memcpy(res, total, sizeof total);
+}
+
+#define MESHSAL_MOMENTS_REGS(K)                                                                   \
+  MESHSAL_WIDE_CLONES                                                                             \
+  void moments_product_##K(int rows, int cols, const double* __restrict w, const double* __restrict h, \
+                           double* __restrict res) {                                              \
+    moments_product_regs<K>(rows, cols, w, h, res);                                               \
+  }
+MESHSAL_MOMENTS_REGS(1)
+MESHSAL_MOMENTS_REGS(2)
+MESHSAL_MOMENTS_REGS(3)
+MESHSAL_MOMENTS_REGS(4)
+MESHSAL_MOMENTS_REGS(5)
+MESHSAL_MOMENTS_REGS(6)
+MESHSAL_MOMENTS_REGS(7)
+MESHSAL_MOMENTS_REGS(8)
+#undef MESHSAL_MOMENTS_REGS
+
 // The run's radius R in mesh units: `radius` times the mesh scale, or `absolute_radius`; halved
 // for RadiusReading::Side (the square's half side). Throws InputError when the mesh has no extent.
 double radius_of(const Mesh& mesh, const DescribeOptions& opt) {
@@ -407,6 +454,10 @@ double radius_of(const Mesh& mesh, const DescribeOptions& opt) {
 struct Tables {
   int G = 0, nc = 0, nm = 0;
   Eigen::MatrixXd weights;
+  // the weights again with each column padded with zeros to 8 K rows, K = ceil(2 nm / 8), for
+  // moments_product_regs (when 2 nm <= 64; else empty, K = 0)
+  int K = 0;
+  std::vector<double> padded;
   std::vector<int> row_first, row_last, row_cell, cell_lut;
 };
 
@@ -421,6 +472,12 @@ Tables make_tables(int grid, int order) {
       t.weights(m, c) = basis.weight[static_cast<std::size_t>(m) * nc + c].real();
       t.weights(nm + m, c) = basis.weight[static_cast<std::size_t>(m) * nc + c].imag();
     }
+  if (2 * nm <= 64) {
+    t.K = (2 * nm + 7) / 8;
+    t.padded.assign(static_cast<std::size_t>(8 * t.K) * nc, 0.0);
+    for (int c = 0; c < nc; ++c)
+      for (int i = 0; i < 2 * nm; ++i) t.padded[static_cast<std::size_t>(c) * (8 * t.K) + i] = t.weights(i, c);
+  }
   t.row_first.assign(G + 1, G), t.row_last.assign(G + 1, -1), t.row_cell.assign(G + 1, 0);
   for (int c = nc - 1; c >= 0; --c) {
     const int j = basis.cell_index[c] / G, i = basis.cell_index[c] % G;
@@ -553,7 +610,7 @@ class Workspace {
  public:
   Workspace(const Shared& sh, std::size_t nv, std::size_t nf)
       : sh_(sh), vstamp_(nv, -1), fstamp_(nf, -1), local_(nv), best_abs_(sh.tab.nc + 1), height_(sh.tab.nc + 1),
-        height_d_(sh.tab.nc), acc_(2 * sh.tab.nm), z_(2 * sh.tab.nm) {}
+        height_d_(sh.tab.nc), acc_(2 * sh.tab.nm), z_(std::max(2 * sh.tab.nm, 8 * sh.tab.K)) {}
 
   // Grid cell cell_id's members are GridMesh vertices begin..end-1, of which those `wanted` (by
   // mesh vertex; null: all) get a descriptor. Gathers the vertices within R + (the farthest wanted
@@ -602,6 +659,7 @@ class Workspace {
   std::size_t n_near_ = 0, nl_ = 0, nlf_ = 0, first_large_ = 0;
   std::vector<int> local_vertices_, local_faces_;  // GridMesh ids; faces as 3 local ids each
   std::vector<int> large_local_;                   // the large faces' mesh ids (local first_large_..)
+  std::vector<int> fresh_;                         // gather's scratch: the new faces met
   std::vector<float> lx_, ly_, lz_;
   std::vector<int> corner_id_[3];                  // the small faces' corners, corner by corner
   // a member's scratch
@@ -667,19 +725,32 @@ void Workspace::gather(std::ptrdiff_t cell_id, int begin, int end, const unsigne
     int* __restrict fstamp = fstamp_.data();
     int* __restrict local = local_.data();
     const unsigned char* __restrict large_face = g.large.data();
-    int n_lv = static_cast<int>(n_near);
-    std::size_t n_lf = 0;
+    // first the new small faces in the order they are met (a face is met once from each of its
+    // corners in the ball: written without a branch on "met before", which is as good as random),
+    // then their corners
+    fresh_.resize(most);
+    int* __restrict fresh = fresh_.data();
+    std::size_t n_fresh = 0;
     for (std::size_t k = 0; k < n_near; ++k) {
       const int u = lv[k];
       for (int j = vf_start[u]; j < vf_start[u + 1]; ++j) {
         const int f = vf[j];
-        if (fstamp[f] == stamp || large_face[f]) continue;
-        fstamp[f] = stamp;
-        for (int a = 0; a < 3; ++a) {
-          const int w = tris[3 * f + a];
-          if (vstamp[w] != stamp) vstamp[w] = stamp, local[w] = n_lv, lv[n_lv++] = w;
-          lf[n_lf++] = local[w];
-        }
+        const int was = fstamp[f];
+        const int is_new = static_cast<int>(was != stamp) & static_cast<int>(large_face[f] == 0);
+        const int mask = -is_new;  // masks, so that the compiler keeps it free of branches
+        fstamp[f] = (stamp & mask) | (was & ~mask);
+        fresh[n_fresh] = f;
+        n_fresh += static_cast<std::size_t>(is_new);
+      }
+    }
+    int n_lv = static_cast<int>(n_near);
+    std::size_t n_lf = 0;
+    for (std::size_t c = 0; c < n_fresh; ++c) {
+      const int f = fresh[c];
+      for (int a = 0; a < 3; ++a) {
+        const int w = tris[3 * f + a];
+        if (vstamp[w] != stamp) vstamp[w] = stamp, local[w] = n_lv, lv[n_lv++] = w;
+        lf[n_lf++] = local[w];
       }
     }
     local_vertices_.resize(static_cast<std::size_t>(n_lv));
@@ -930,7 +1001,19 @@ void Workspace::moments(float* dst) {
   for (int cell = 0; cell < nc; ++cell)
     height_d_[cell] = best_abs_[cell] == std::numeric_limits<float>::infinity() ? sh_.no_hit
                                                                                 : static_cast<double>(height_[cell]);
-  moments_product(2 * nm, nc, sh_.tab.weights.data(), height_d_.data(), acc_.data(), z_.data());
+  const double* h = height_d_.data();
+  double* z = z_.data();
+  switch (sh_.tab.K) {
+    case 1: moments_product_1(2 * nm, nc, sh_.tab.padded.data(), h, z); break;
+    case 2: moments_product_2(2 * nm, nc, sh_.tab.padded.data(), h, z); break;
+    case 3: moments_product_3(2 * nm, nc, sh_.tab.padded.data(), h, z); break;
+    case 4: moments_product_4(2 * nm, nc, sh_.tab.padded.data(), h, z); break;
+    case 5: moments_product_5(2 * nm, nc, sh_.tab.padded.data(), h, z); break;
+    case 6: moments_product_6(2 * nm, nc, sh_.tab.padded.data(), h, z); break;
+    case 7: moments_product_7(2 * nm, nc, sh_.tab.padded.data(), h, z); break;
+    case 8: moments_product_8(2 * nm, nc, sh_.tab.padded.data(), h, z); break;
+    default: moments_product(2 * nm, nc, sh_.tab.weights.data(), h, acc_.data(), z);
+  }
   for (int m = 0; m < nm; ++m) dst[m] = static_cast<float>(std::hypot(z_[m], z_[nm + m]));
 }
 

@@ -27,5 +27,7 @@ namespace meshsal::detail {
 /// round the same (no fused multiply-add in either target). Loaded with std::memcpy; never passed
 /// or returned by value (that would change the calling convention between the clones).
 typedef double Double4 __attribute__((vector_size(32)));
+/// Eight doubles, the same way: one AVX-512 register, two AVX ones, four SSE2 ones.
+typedef double Double8 __attribute__((vector_size(64)));
 }  // namespace meshsal::detail
 
