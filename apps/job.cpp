@@ -11,6 +11,7 @@
 #include <meshsal/log.h>
 #include <meshsal/prior.h>
 
+#include <atomic>
 #include <exception>
 #include <filesystem>
 #include <future>
@@ -65,11 +66,20 @@ auto ahead(F&& f, std::exception_ptr& error) -> std::optional<decltype(f())> {
   }
 }
 
-bool several_threads() {
+int max_threads() {
 #ifdef _OPENMP
-  return omp_get_max_threads() > 1;
+  return omp_get_max_threads();
 #else
-  return false;
+  return 1;
+#endif
+}
+
+// A new thread starts from the program's default thread count, not this thread's (-j)
+void use_threads(int n) {
+#ifdef _OPENMP
+  omp_set_num_threads(n);
+#else
+  (void)n;
 #endif
 }
 
@@ -85,50 +95,91 @@ bool run_job(Mesh& mesh, const JobOptions& job, const FusionOptions& fusion) {
     if (job.method == Method::Lee2005) lee2005(mesh, job.lee);
     else curvature_saliency(mesh);
   } else {
-    // The Ncut segments need only the geometry, and their solve is mostly sequential: with more
-    // than one thread, their graph is copied now and the Ncut runs on a thread of its own while
-    // describe and the fusion's geometric cues (parallel loops) run. With one thread (-j 1) the
-    // stages run in turn, as before, holding nothing ahead. The same bits either way (each part
-    // is deterministic and reads what it read before); errors come in the stages' order.
-    std::exception_ptr plan_error, geometry_error;
-    std::optional<SegmentPlan> plan;
-    if (several_threads()) plan = ahead([&] { return SegmentPlan(mesh, job.segment); }, plan_error);
-    struct Ran {
-      std::vector<std::string> log;  // its lines, written where the segment stage's belong
-      std::exception_ptr error;
+    // The Ncut segments and the fusion's geometric cues need only the geometry, and the Ncut is
+    // mostly sequential: with more than one thread, a thread of its own builds the Ncut's graph (a
+    // copy) and runs the Ncut while describe computes, and the fusion's geometric cues are made by
+    // whichever of the two is free first (the threads only read the mesh until describe stores its
+    // descriptors, which waits for them). With one thread (-j 1) the stages run in turn, as before,
+    // holding nothing ahead. The same bits either way (each part is deterministic and reads what
+    // it read before); messages and errors come in the stages' order.
+    const bool want_geometry = job.fusion.enabled();
+    struct Beside {  // what the other thread made, and its log lines (written after describe's)
+      std::optional<SegmentPlan> plan;
+      std::optional<FusionGeometry> geometry;
+      std::exception_ptr plan_error, ncut_error, geometry_error;
+      std::vector<std::string> log;
+    } beside;
+    std::optional<FusionGeometry> geometry;  // when this thread made it
+    std::exception_ptr geometry_error;
+    std::vector<std::string> geometry_log;
+    std::atomic<bool> geometry_taken{!want_geometry};
+    // Above this size the other thread leaves the cues to this one: made beside describe, their
+    // working set (a second describe's, at the coarse radius) adds to describe's, +115 MiB at
+    // igea Loop x2 (2.15 M vertices: 1 523 MiB, past issue 18's 1.5 GB), for ~1 s.
+    constexpr std::size_t kCuesBesideMax = 1500000;
+    const bool beside_cues = mesh.n_vertices() <= kCuesBesideMax;
+    std::promise<void> graph_promise;
+    std::future<void> graph_built = graph_promise.get_future();
+    auto make_geometry = [&](std::exception_ptr& error) {
+      return ahead([&] { return FusionGeometry(mesh, fusion); }, error);
     };
-    std::future<Ran> ncut;  // after `plan`: destroyed (joined) first
-    if (plan) {
+    std::future<void> other;  // declared last: destroyed (joined) before what it uses
+    if (const int threads = max_threads(); threads > 1) {
       try {
-        ncut = std::async(std::launch::async, [&p = *plan] {
-          Ran ran;
+        other = std::async(std::launch::async, [&, threads, beside_cues] {
+          use_threads(threads);
           LogCapture capture;
-          try {
-            p.ncut();
-          } catch (...) {
-            ran.error = std::current_exception();
+          beside.plan = ahead([&] { return SegmentPlan(mesh, job.segment); }, beside.plan_error);
+          graph_promise.set_value();  // done with the mesh, unless it takes the geometry below
+          if (beside.plan) {
+            try {
+              beside.plan->ncut();
+            } catch (...) {
+              beside.ncut_error = std::current_exception();
+            }
           }
-          ran.log = capture.release();
-          return ran;
+          if (beside_cues && !geometry_taken.exchange(true)) beside.geometry = make_geometry(beside.geometry_error);
+          beside.log = capture.release();
         });
       } catch (const std::system_error&) {
-        // no thread to be had: the Ncut runs in turn, inside segment()
+        // no thread to be had: the stages run in turn
       }
     }
-    describe(mesh, job.describe);
-    stage_done("describe");
-    std::optional<FusionGeometry> geometry;
-    if (job.fusion.enabled() && ncut.valid())  // ahead only while the Ncut runs beside it
-      geometry = ahead([&] { return FusionGeometry(mesh, fusion); }, geometry_error);
-    if (ncut.valid()) {
-      const Ran ran = ncut.get();
-      write_log_lines(ran.log);
-      if (ran.error) std::rethrow_exception(ran.error);
+    if (other.valid()) {
+      try {
+        describe(mesh, job.describe, [&] {
+          if (!geometry_taken.exchange(true)) {  // free first: the cues here, the Ncut beside
+            LogCapture capture;
+            geometry = make_geometry(geometry_error);
+            geometry_log = capture.release();
+            graph_built.wait();  // the other thread reads the mesh until its graph is built
+          } else {
+            other.wait();  // it is making the cues from the mesh
+          }
+        });
+      } catch (...) {
+        geometry_taken = true;  // the other thread need not make them (it may have begun)
+        throw;
+      }
+      write_log_lines(geometry_log);
+    } else {
+      describe(mesh, job.describe);
     }
-    if (plan_error) std::rethrow_exception(plan_error);
-    if (plan) segment(mesh, *plan);
-    else segment(mesh, job.segment);
-    plan.reset();  // the graph's memory
+    stage_done("describe");
+    if (other.valid()) {
+      other.get();
+      write_log_lines(beside.log);
+      if (beside.plan_error) std::rethrow_exception(beside.plan_error);
+      if (beside.ncut_error) std::rethrow_exception(beside.ncut_error);
+      if (beside.geometry || beside.geometry_error) {
+        geometry = std::move(beside.geometry);
+        geometry_error = beside.geometry_error;
+      }
+      segment(mesh, *beside.plan);
+      beside.plan.reset();  // the graph's memory
+    } else {
+      segment(mesh, job.segment);
+    }
     stage_done("segment");
     saliency(mesh, job.saliency);
     stage_done("saliency");

@@ -238,13 +238,21 @@ TEST_CASE("the default map is the fusion, and --preset paper writes the chain ma
 }
 
 TEST_CASE("the job overlaps its Ncut with describe: the bytes of one thread and of the piped stages") {
-  // meshsal runs the Ncut on a thread of its own beside describe and the fusion's geometric cues
-  // when it has more than one thread (job.cpp); with -j 1 everything runs in turn
+  // meshsal builds the Ncut's graph and runs the Ncut on a thread of its own beside describe when
+  // it has more than one thread, and the fusion's geometric cues are made by whichever thread is
+  // free first (job.cpp); with -j 1 everything runs in turn
   const std::string dir = temp_dir(), one = dir + "/cli_j1.om", two = dir + "/cli_j2.om",
                     kept = dir + "/cli_keep";
   REQUIRE(run_command(app("meshsal") + " " + bundled_mesh() + " " + one + " -j 1" + kQuiet) == 0);
   REQUIRE(run_command(app("meshsal") + " " + bundled_mesh() + " " + two + " -j 2 --keep " + kept + kQuiet) == 0);
   CHECK(bytes_of(one) == bytes_of(two));
+  {  // the whole bunny within R: describe (~0.18 s) outlasts the Ncut (~0.11 s), whose thread then
+     // makes the cues (by default describe is done first, and its own thread makes them)
+    const std::string wide1 = dir + "/cli_wide1.om", wide2 = dir + "/cli_wide2.om";
+    REQUIRE(run_command(app("meshsal") + " " + bundled_mesh() + " " + wide1 + " -j 1 --radius 1" + kQuiet) == 0);
+    REQUIRE(run_command(app("meshsal") + " " + bundled_mesh() + " " + wide2 + " -j 2 --radius 1" + kQuiet) == 0);
+    CHECK(bytes_of(wide1) == bytes_of(wide2));
+  }
   const std::string piped = dir + "/cli_piped.om";
   REQUIRE(run_command(app("meshsal-describe") + " " + bundled_mesh() + " - -j 2" + kQuiet + " | " +
                       app("meshsal-segment") + " - - -j 1" + kQuiet + " | " + app("meshsal-saliency") + " - -" +

@@ -512,3 +512,49 @@ TEST_CASE("the variants that take the vertex normals give the public functions' 
   CHECK_THROWS_AS(detail::mean_curvature(m, std::vector<Vec3>(3)), std::logic_error);
   CHECK_THROWS_AS(detail::zernike_descriptors_of(m, o, only, std::vector<Vec3>(3)), std::logic_error);
 }
+
+TEST_CASE("every order's moments are the first of a higher order's, bit for bit (the register sums and the plain loop)") {
+  // Orders 0-9 take the register sums of 1-8 lanes of eight (moments_product_regs), orders 10 and
+  // up the plain loop; the moments come p by p, and each one's sum is the same operations in the
+  // same order either way, so a lower order's descriptor is the start of a higher one's.
+  Mesh m = icosphere(3);
+  for (auto v : m.vertices()) {  // bumps, so that the heights vary
+    const Vec3 p = m.point(v);
+    m.set_point(v, p * (1.0 + 0.08 * std::sin(5 * p[0]) * std::cos(4 * p[1] + p[2])));
+  }
+  DescribeOptions high;
+  high.order = 12;
+  high.radius = 0.2;
+  const std::vector<float> ref = zernike_descriptors(m, high);
+  const int n_high = zernike_count(high.order);
+  for (int order = 0; order <= 11; ++order) {
+    DescribeOptions o = high;
+    o.order = order;
+    const std::vector<float> d = zernike_descriptors(m, o);
+    const int n = zernike_count(order);
+    bool prefix = true;
+    for (std::size_t i = 0; i < m.n_vertices() && prefix; ++i)
+      for (int k = 0; k < n; ++k) prefix = prefix && d[i * n + k] == ref[i * n_high + k];
+    INFO("order " << order);
+    CHECK(prefix);
+  }
+}
+
+TEST_CASE("describe with a pause before storing: called once, the same descriptors, nothing stored when it throws") {
+  Mesh a = icosphere(2), b = a, c = a;
+  describe(a);
+  int calls = 0;
+  bool stored_before = true;
+  describe(b, {}, [&] {
+    ++calls;
+    stored_before = props::find(b, props::zernike).has_value();
+  });
+  CHECK(calls == 1);
+  CHECK_FALSE(stored_before);
+  const auto ha = props::find(a, props::zernike).value(), hb = props::find(b, props::zernike).value();
+  bool same = true;
+  for (auto v : a.vertices()) same = same && a.property(ha, v) == b.property(hb, v);
+  CHECK(same);
+  CHECK_THROWS_AS(describe(c, {}, [] { throw std::runtime_error("stop"); }), std::runtime_error);
+  CHECK_FALSE(props::find(c, props::zernike).has_value());
+}

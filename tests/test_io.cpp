@@ -14,6 +14,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <chrono>
 #include <thread>
 #include <vector>
 
@@ -333,4 +334,23 @@ TEST_CASE("LogCapture holds its own thread's lines as they would be written, nes
   CHECK(after == std::vector<std::string>{"meshsal: after the release"});
   CHECK(inner_lines == std::vector<std::string>{"meshsal: warning: inner"});
   CHECK(outer_lines == std::vector<std::string>{"meshsal: warning: outer"});
+}
+
+TEST_CASE("LogCapture also holds the progress lines of a loop its thread started, from the loop's other threads") {
+  const LogLevel level = log_level();
+  set_log_level(LogLevel::Info);
+  std::vector<std::string> held;
+  {
+    LogCapture capture;
+    {
+      Progress progress("loop", 4);
+      std::this_thread::sleep_for(std::chrono::milliseconds(600));  // lines only after half a second
+      std::thread worker([&progress] { progress.advance(2); });   // 50 %, from a thread without a capture
+      worker.join();
+      progress.advance(2);
+    }
+    held = capture.release();
+  }
+  set_log_level(level);
+  CHECK(held == std::vector<std::string>{"meshsal: loop: 50%", "meshsal: loop: done"});
 }

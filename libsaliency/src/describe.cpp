@@ -15,6 +15,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <functional>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
@@ -1192,11 +1193,19 @@ std::vector<float> detail::zernike_descriptors_of(const Mesh& mesh, const Descri
   return rows_of(mesh, opt, only, &normals);
 }
 
-double describe(Mesh& mesh, const DescribeOptions& opt) {
+double describe(Mesh& mesh, const DescribeOptions& opt) { return describe(mesh, opt, {}); }
+
+double describe(Mesh& mesh, const DescribeOptions& opt, const std::function<void()>& before_storing) {
   Timer timer;
   double r = 0;
   std::size_t samples = 0;
   const std::vector<float> d = zernike_descriptors(mesh, opt, &r, nullptr, &samples);
+  double paused = 0;
+  if (before_storing) {
+    Timer pause;
+    before_storing();
+    paused = pause.seconds();
+  }
   const int nm = zernike_count(opt.order);
   auto h = props::get_or_add(mesh, props::zernike);
   const std::ptrdiff_t nv = static_cast<std::ptrdiff_t>(mesh.n_vertices());
@@ -1222,7 +1231,7 @@ double describe(Mesh& mesh, const DescribeOptions& opt) {
   std::ostringstream msg;
   msg << "describe: " << mesh.n_vertices() << " vertices";
   if (samples != mesh.n_vertices()) msg << " (" << samples << " descriptors, shared)";
-  msg << ", R = " << r << ", " << timer.seconds() << " s";
+  msg << ", R = " << r << ", " << timer.seconds() - paused << " s";
   log_info(msg.str());
   return r;
 }

@@ -17,15 +17,24 @@ void write_line(const std::string& line) {
   std::fflush(stderr);
 }
 
-void emit(const std::string& line) {
-  if (t_capture) t_capture->push_back(line);
-  else write_line(line);
+// to `capture` (a LogCapture's lines) when there is one, else to stderr; the lock because a
+// Progress reports from its loop's worker threads into its constructing thread's capture
+void emit_to(std::vector<std::string>* capture, const std::string& line) {
+  if (capture) {
+    std::lock_guard<std::mutex> lock(g_mutex);
+    capture->push_back(line);
+  } else {
+    write_line(line);
+  }
 }
+
+void emit(const std::string& line) { emit_to(t_capture, line); }
 }  // namespace
 
 LogCapture::LogCapture() : previous_(t_capture) { t_capture = &lines_; }
 LogCapture::~LogCapture() { t_capture = previous_; }
 std::vector<std::string> LogCapture::release() {
+  std::lock_guard<std::mutex> lock(g_mutex);
   std::vector<std::string> out;
   out.swap(lines_);
   return out;
@@ -55,10 +64,11 @@ ProgressSinkScope::ProgressSinkScope(ProgressSink sink) : previous_(std::move(t_
 ProgressSinkScope::~ProgressSinkScope() { t_sink = std::move(previous_); }
 
 Progress::Progress(std::string label, std::size_t total)
-    : label_(std::move(label)), total_(total), start_(std::chrono::steady_clock::now()), sink_(t_sink) {}
+    : label_(std::move(label)), total_(total), start_(std::chrono::steady_clock::now()), sink_(t_sink),
+      capture_(t_capture) {}
 
 Progress::~Progress() {
-  if (printed_decile_ > 0) emit("meshsal: " + label_ + ": done");
+  if (printed_decile_ > 0) emit_to(capture_, "meshsal: " + label_ + ": done");
   if (sink_ && total_ > 0) report(10);
 }
 
@@ -85,7 +95,7 @@ void Progress::advance(std::size_t n) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   if (elapsed < 0.5) return;
   if (printed_decile_.compare_exchange_strong(seen, decile))
-    emit("meshsal: " + label_ + ": " + std::to_string(decile * 10) + "%");
+    emit_to(capture_, "meshsal: " + label_ + ": " + std::to_string(decile * 10) + "%");
 }
 
 }  // namespace meshsal

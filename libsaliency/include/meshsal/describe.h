@@ -30,6 +30,7 @@
 #include <meshsal/mesh.h>
 
 #include <complex>
+#include <functional>
 #include <vector>
 
 namespace meshsal {
@@ -79,6 +80,13 @@ double zernike_radial(int p, int q, double rho);
 /// the run in `meshsal.run.describe`. Returns the radius R used (mesh units). Deterministic for any
 /// thread count. Throws OptionError on invalid options, InputError on a mesh without faces.
 double describe(Mesh& mesh, const DescribeOptions& options = {});
+
+/// describe() with a pause: `before_storing` is called on the calling thread once the descriptors
+/// are computed and before the mesh is changed, so that a caller may let other threads read the
+/// mesh until then (the all-in-one job builds the Ncut's graph and the fusion's geometric cues
+/// beside describe). The same results; the logged seconds leave the pause out. What it throws
+/// propagates, and nothing is stored.
+double describe(Mesh& mesh, const DescribeOptions& options, const std::function<void()>& before_storing);
 
 /// The same computation without touching the mesh's properties: row-major n_vertices × n. With
 /// `only` (one flag per vertex), just the flagged vertices' rows are computed, each its own

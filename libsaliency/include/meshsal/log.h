@@ -25,9 +25,11 @@ void log_warning(const std::string& message);  ///< "meshsal: warning: <message>
 void log_info(const std::string& message);     ///< "meshsal: <message>"
 void log_debug(const std::string& message);    ///< "meshsal: <message>" at Debug level
 
-/// Holds the lines the calling thread logs while it lives instead of writing them, for work run
-/// ahead on a thread of its own whose messages belong later (the job's Ncut runs beside describe:
-/// its warnings come after describe's lines, and not at all when describe fails). Lines are kept
+/// Holds the lines the calling thread logs while it lives instead of writing them, and those of
+/// the Progress loops it starts (from whichever thread reports them; such a Progress must end
+/// before the capture does), for work run ahead on a thread of its own whose messages belong
+/// later (the job's Ncut runs beside describe: its warnings come after describe's lines, and not
+/// at all when describe fails). Lines are kept
 /// whole, with their level already applied; release() hands them over (and keeps holding new
 /// ones), write_log_lines writes them as they would have been written.
 class LogCapture {
@@ -65,7 +67,9 @@ private:
 };
 
 /// Progress of one long loop, printed to stderr at Info level as "<label>: 10% 20% ... done".
-/// Nothing is printed for work that finishes within half a second. Thread-safe `advance`.
+/// Nothing is printed for work that finishes within half a second. Thread-safe `advance`. The
+/// lines go where the constructing thread's would (held by its LogCapture, if it has one), from
+/// whichever of the loop's threads reports them.
 class Progress {
 public:
   Progress(std::string label, std::size_t total);
@@ -81,6 +85,7 @@ private:
   std::atomic<int> printed_decile_{0};
   std::chrono::steady_clock::time_point start_;
   std::shared_ptr<const ProgressSink> sink_;  ///< the constructing thread's (ProgressSinkScope)
+  std::vector<std::string>* capture_;         ///< the constructing thread's LogCapture, or null
   std::atomic<int> sunk_decile_{0};           ///< the last tenth given to the sink
   std::mutex sink_mutex_;
   void report(int decile);  ///< sink(label, decile / 10) if that tenth is new
