@@ -115,7 +115,7 @@ bool run_job(Mesh& mesh, const JobOptions& job, const FusionOptions& fusion) {
     std::atomic<bool> geometry_taken{!want_geometry};
     // Above this size the other thread leaves the cues to this one: made beside describe, their
     // working set (a second describe's, at the coarse radius) adds to describe's, +115 MiB at
-    // igea Loop x2 (2.15 M vertices: 1 523 MiB, past issue 18's 1.5 GB), for ~1 s.
+    // igea Loop x2 (2.15 M vertices: 1 523 MiB, past issue 18's 1.5 GB; docs/cli.md).
     constexpr std::size_t kCuesBesideMax = 1500000;
     const bool beside_cues = mesh.n_vertices() <= kCuesBesideMax;
     std::promise<void> graph_promise;
