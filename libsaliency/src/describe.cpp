@@ -395,9 +395,10 @@ void moments_product(int rows, int cols, const double* __restrict w, const doubl
 // does for its row (the same products and sums, in the same order, each rounded: no FMA), so the
 // first `rows` values are its bits. Written with Double8 (simd.h) so that the K sums of a block
 // stay in registers (the loop above loads and stores them for every column).
+// (always_inline: compiled apart, it would be the baseline code in every clone, and slower.)
 template <int K>
-__attribute__((always_inline)) inline void moments_product_regs(int rows, int cols, const double* __restrict w, const double* __restrict h,
-                                 double* __restrict res) {
+__attribute__((always_inline)) inline void moments_product_regs(int rows, int cols, const double* __restrict w,
+                                                                const double* __restrict h, double* __restrict res) {
   using detail::Double8;
   const int block = cols < 128 ? cols : (rows * static_cast<int>(sizeof(double)) < 32000 ? 16 : 4);
   Double8 total[K];
@@ -426,12 +427,12 @@ __attribute__((always_inline)) inline void moments_product_regs(int rows, int co
                            double* __restrict res) {                                              \
     moments_product_regs<K>(rows, cols, w, h, res);                                               \
   }
+// the K of orders 0-2 (1), 3 (2), 4-5 (3), 6 (4), 7 (5), 8 (7: the default's 50 rows), 9 (8)
 MESHSAL_MOMENTS_REGS(1)
 MESHSAL_MOMENTS_REGS(2)
 MESHSAL_MOMENTS_REGS(3)
 MESHSAL_MOMENTS_REGS(4)
 MESHSAL_MOMENTS_REGS(5)
-MESHSAL_MOMENTS_REGS(6)
 MESHSAL_MOMENTS_REGS(7)
 MESHSAL_MOMENTS_REGS(8)
 #undef MESHSAL_MOMENTS_REGS
@@ -1010,7 +1011,6 @@ void Workspace::moments(float* dst) {
     case 3: moments_product_3(2 * nm, nc, sh_.tab.padded.data(), h, z); break;
     case 4: moments_product_4(2 * nm, nc, sh_.tab.padded.data(), h, z); break;
     case 5: moments_product_5(2 * nm, nc, sh_.tab.padded.data(), h, z); break;
-    case 6: moments_product_6(2 * nm, nc, sh_.tab.padded.data(), h, z); break;
     case 7: moments_product_7(2 * nm, nc, sh_.tab.padded.data(), h, z); break;
     case 8: moments_product_8(2 * nm, nc, sh_.tab.padded.data(), h, z); break;
     default: moments_product(2 * nm, nc, sh_.tab.weights.data(), h, acc_.data(), z);
