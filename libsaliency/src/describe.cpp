@@ -371,10 +371,15 @@ void face_rows(int i0, int i1, int jb, int j1, const int* __restrict row_first, 
 // column-major matrix-vector product sums without FMA (so the results are its bits): columns in
 // blocks (16 when there are 128 or more columns and the rows take < 32000 bytes), each block's
 // products summed in column order from zero, then added to the result. Vectorised across rows.
+// moments_block: the columns of a block (both sums below use it, so that they add alike).
+inline int moments_block(int rows, int cols) {
+  return cols < 128 ? cols : (rows * static_cast<int>(sizeof(double)) < 32000 ? 16 : 4);
+}
+
 MESHSAL_WIDE_CLONES
 void moments_product(int rows, int cols, const double* __restrict w, const double* __restrict h,
                      double* __restrict acc, double* __restrict res) {
-  const int block = cols < 128 ? cols : (rows * static_cast<int>(sizeof(double)) < 32000 ? 16 : 4);
+  const int block = moments_block(rows, cols);
   for (int i = 0; i < rows; ++i) res[i] = 0.0;
   for (int j0 = 0; j0 < cols; j0 += block) {
     const int j1 = std::min(j0 + block, cols);
@@ -400,7 +405,7 @@ template <int K>
 __attribute__((always_inline)) inline void moments_product_regs(int rows, int cols, const double* __restrict w,
                                                                 const double* __restrict h, double* __restrict res) {
   using detail::Double8;
-  const int block = cols < 128 ? cols : (rows * static_cast<int>(sizeof(double)) < 32000 ? 16 : 4);
+  const int block = moments_block(rows, cols);
   Double8 total[K];
   for (int k = 0; k < K; ++k) total[k] = Double8{};
   for (int j0 = 0; j0 < cols; j0 += block) {
