@@ -113,11 +113,6 @@ bool run_job(Mesh& mesh, const JobOptions& job, const FusionOptions& fusion) {
     std::exception_ptr geometry_error;
     std::vector<std::string> geometry_log;
     std::atomic<bool> geometry_taken{!want_geometry};
-    // Above this size the other thread leaves the cues to this one: made beside describe, their
-    // working set (a second describe's, at the coarse radius) adds to describe's, +115 MiB at
-    // igea Loop x2 (2.15 M vertices: 1 523 MiB, past issue 18's 1.5 GB; docs/cli.md).
-    constexpr std::size_t kCuesBesideMax = 1500000;
-    const bool beside_cues = mesh.n_vertices() <= kCuesBesideMax;
     std::promise<void> graph_promise;
     std::future<void> graph_built = graph_promise.get_future();
     auto make_geometry = [&](std::exception_ptr& error) {
@@ -126,7 +121,7 @@ bool run_job(Mesh& mesh, const JobOptions& job, const FusionOptions& fusion) {
     std::future<void> other;  // declared last: destroyed (joined) before what it uses
     if (const int threads = max_threads(); threads > 1) {
       try {
-        other = std::async(std::launch::async, [&, threads, beside_cues] {
+        other = std::async(std::launch::async, [&, threads] {
           use_threads(threads);
           LogCapture capture;
           beside.plan = ahead([&] { return SegmentPlan(mesh, job.segment); }, beside.plan_error);
@@ -138,7 +133,7 @@ bool run_job(Mesh& mesh, const JobOptions& job, const FusionOptions& fusion) {
               beside.ncut_error = std::current_exception();
             }
           }
-          if (beside_cues && !geometry_taken.exchange(true)) beside.geometry = make_geometry(beside.geometry_error);
+          if (!geometry_taken.exchange(true)) beside.geometry = make_geometry(beside.geometry_error);
           beside.log = capture.release();
         });
       } catch (const std::system_error&) {

@@ -35,6 +35,12 @@ int main(int argc, char** argv) {
     Timer total;
     Mesh mesh;
     read_mesh(input, mesh);
+    {
+      std::ostringstream read_msg;  // with -v: where the reading ends (benchmarks/timeline.py)
+      read_msg << "read: " << mesh.n_vertices() << " vertices, " << mesh.n_faces() << " faces, "
+               << total.seconds() << " s";
+      log_info(read_msg.str());
+    }
     const bool stages = cli::run_job(mesh, job, fusion_options);
     cli::write_saliency_output(mesh, output);
     cli::render_job_picture(mesh, job);

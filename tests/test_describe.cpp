@@ -494,6 +494,41 @@ TEST_CASE("compaction keeps the passing elements in order, at every length and o
     }
 }
 
+TEST_CASE("past 65 535 gatherings in a thread (its 16-bit stamps start again), the bits of one") {
+  // A row of 65 535 small triangles 3 R apart along x, each a grid cell of its own, then one more
+  // triangle B just off the row's first, T0: the grid numbers cells x first, so B's cell comes
+  // last. T0's gathering, the first, also meets B's vertices; on one thread B's gathering is the
+  // 65 536th, whose stamp is the first's again, so it must not find T0's marks (they are cleared).
+  // B's descriptor (T0 lies 0.3 R above B's plane, in its disk) must be the one it gets alone.
+  Mesh m;
+  auto triangle = [&](const Vec3& a, double size) {
+    const auto v0 = m.add_vertex(a), v1 = m.add_vertex(a + Vec3(size, 0, 0)), v2 = m.add_vertex(a + Vec3(0, size, 0));
+    m.add_face(v0, v1, v2);
+  };
+  triangle(Vec3(0, 0, 0.3), 0.3);  // T0
+  for (int k = 1; k < 65535; ++k) triangle(Vec3(3.0 * k, 0, 0.3), 0.01);
+  triangle(Vec3(0, 0.6, 0), 0.3);  // B
+  DescribeOptions o;
+  o.absolute_radius = 1.0;
+  const int threads = omp_get_max_threads();
+  omp_set_num_threads(1);
+  const std::vector<float> all = zernike_descriptors(m, o);
+  omp_set_num_threads(threads);
+  const std::size_t nv = m.n_vertices(), d = all.size() / nv;
+  const std::vector<std::size_t> asked = {0, 1, 2, nv - 3, nv - 2, nv - 1};  // T0's and B's corners
+  std::vector<unsigned char> only(nv, 0);
+  for (std::size_t i : asked) only[i] = 1;
+  const std::vector<float> alone = zernike_descriptors_of(m, o, only);
+  REQUIRE(alone.size() == asked.size() * d);
+  for (std::size_t k = 0; k < asked.size(); ++k) {
+    CAPTURE(asked[k]);
+    const auto row = all.begin() + static_cast<std::ptrdiff_t>(asked[k] * d);
+    CHECK(std::equal(row, row + static_cast<std::ptrdiff_t>(d), alone.begin() + static_cast<std::ptrdiff_t>(k * d)));
+  }
+  const auto b_row = all.begin() + static_cast<std::ptrdiff_t>((nv - 3) * d);
+  CHECK(std::any_of(b_row + 1, b_row + static_cast<std::ptrdiff_t>(d), [](float x) { return x != 0; }));
+}
+
 TEST_CASE("the variants that take the vertex normals give the public functions' bits") {
   Mesh m;
   read_mesh(bundled_mesh(), m);

@@ -517,17 +517,20 @@ std::vector<int> large_faces(const std::vector<Vec3>& pts, const std::vector<int
 // as with the mesh's numbering. The same numbers for any thread count.
 struct GridMesh {
   std::vector<int> rank;             // mesh vertex -> its number here
-  std::vector<int> face_rank;        // mesh face -> its number here
+  std::vector<int> face_rank;        // mesh face -> its number here (kept for the large faces only)
   const Vec3* pts = nullptr;         // the vertices' positions (the point grid's sorted points)
   std::vector<int> tris;             // 3 vertices a face
   std::vector<int> vf_start, vf;     // vertex k's faces: vf[vf_start[k] .. vf_start[k + 1])
   std::vector<unsigned char> large;  // 1 for the faces of large_faces
 };
 
-GridMesh grid_mesh(const std::vector<Vec3>& pts, const std::vector<int>& tris, const detail::PointGrid& grid,
+// Without large faces, the mesh-order triangles serve nothing after this: `tris` is emptied once
+// its faces are renumbered, before the last array is made, and face_rank is not kept (the peak of
+// memory when the fusion's coarse descriptors are made beside describe, docs/cli.md).
+GridMesh grid_mesh(std::size_t nv, std::vector<int>& tris, const detail::PointGrid& grid,
                    const std::vector<int>& large) {
   const std::vector<int>& order = grid.order();
-  const std::size_t nv = pts.size(), nf = tris.size() / 3;
+  const std::size_t nf = tris.size() / 3;
   std::vector<int> vf_start(nv + 1, 0), vf;  // the mesh's vertex -> faces lists, faces ascending
   for (std::size_t f = 0; f < nf; ++f)
     for (int k = 0; k < 3; ++k) ++vf_start[tris[3 * f + k] + 1];
@@ -540,7 +543,7 @@ GridMesh grid_mesh(const std::vector<Vec3>& pts, const std::vector<int>& tris, c
   }
   GridMesh g;
   g.rank.resize(nv), g.face_rank.assign(nf, -1), g.tris.resize(3 * nf), g.vf_start.assign(nv + 1, 0);
-  g.vf.resize(vf.size()), g.pts = grid.sorted_points().data();
+  g.pts = grid.sorted_points().data();
   std::vector<int>&rank = g.rank, &face_rank = g.face_rank;
   // In parallel: a face is first met from its corner of least rank, in that vertex's list, so
   // it is numbered after the faces that vertex meets first, and after all faces of the vertices
@@ -579,6 +582,9 @@ GridMesh grid_mesh(const std::vector<Vec3>& pts, const std::vector<int>& tris, c
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t f = 0; f < n_f; ++f)
     for (int a = 0; a < 3; ++a) g.tris[3 * face_rank[f] + a] = rank[tris[3 * f + a]];
+  std::vector<int>().swap(first);
+  if (large.empty()) std::vector<int>().swap(tris);
+  g.vf.resize(vf.size());
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t k = 0; k < n_v; ++k) {
     const int u = order[k];
@@ -590,6 +596,7 @@ GridMesh grid_mesh(const std::vector<Vec3>& pts, const std::vector<int>& tris, c
   // cut the mesh: on the bundled bunny 6 % of the descriptors changed under a rotation.
   g.large.assign(nf, 0);
   for (int f : large) g.large[face_rank[f]] = 1;
+  if (large.empty()) std::vector<int>().swap(g.face_rank);  // read for the large faces only
   return g;
 }
 
@@ -610,16 +617,16 @@ struct Shared {
 
 // Per-thread scratch and one grid cell's neighbourhood. Vertices are processed by grid cell (side
 // R/4): its members share one gathering (gather), then each member in turn gets its frame, its
-// heights and its moments, each step reading what the one before wrote. Stamps (the grid cell
-// being processed) mark the gathered vertices and faces. Every result depends only on the grid
+// heights and its moments, each step reading what the one before wrote. Stamps (one a gathering)
+// mark the gathered vertices and faces. Every result depends only on the grid
 // cell and the member, not on what the workspace did before: any thread count gives the same bits.
 class Workspace {
  public:
   Workspace(const Shared& sh, std::size_t nv, std::size_t nf)
-      : sh_(sh), vstamp_(nv, -1), fstamp_(nf, -1), local_(nv), best_abs_(sh.tab.nc + 1), height_(sh.tab.nc + 1),
+      : sh_(sh), vstamp_(nv, 0), fstamp_(nf, 0), local_(nv), best_abs_(sh.tab.nc + 1), height_(sh.tab.nc + 1),
         height_d_(sh.tab.nc), acc_(2 * sh.tab.nm), z_(std::max(2 * sh.tab.nm, 8 * sh.tab.K)) {}
 
-  // Grid cell cell_id's members are GridMesh vertices begin..end-1, of which those `wanted` (by
+  // A grid cell's members are GridMesh vertices begin..end-1, of which those `wanted` (by
   // mesh vertex; null: all) get a descriptor. Gathers the vertices within R + (the farthest wanted
   // member's distance) of the centre of the members' bounding box, or within R of the only wanted
   // member when it has a normal (the first n_near local vertices: only these can be within R of a
@@ -630,7 +637,7 @@ class Workspace {
   // scratch. A smaller reach drops only what no wanted member can use and keeps the order of the
   // rest (the heights do not depend on the order of the faces either), so the descriptors are the
   // same bits.
-  void gather(std::ptrdiff_t cell_id, int begin, int end, const unsigned char* wanted);
+  void gather(int begin, int end, const unsigned char* wanted);
 
   // Member m's frame (projection onto the grid in cell units, heights in units of R, see Frame):
   // the normal is the vertex's, or for an isolated or zero-area vertex the nearby surface's; the
@@ -660,7 +667,13 @@ class Workspace {
   void rasterise(const Vec3& c, const int* list, std::size_t n);
 
   const Shared& sh_;
-  std::vector<int> vstamp_, fstamp_, local_;  // by GridMesh vertex (face): stamp, local id
+  // By GridMesh vertex (face): the stamp of the last gathering that met it, and its local id.
+  // The stamps count this workspace's gatherings, 1 to 65 535, and start again (the marks
+  // cleared) after the last: 16 bits, not 32, in two arrays as long as the mesh in every thread
+  // (at 2.15 M vertices, 13 MB less a workspace; the fusion's coarse pass has its own beside).
+  std::vector<std::uint16_t> vstamp_, fstamp_;
+  std::vector<int> local_;
+  std::uint16_t stamp_ = 0;
   // the neighbourhood
   Vec3 centre_;
   std::size_t n_near_ = 0, nl_ = 0, nlf_ = 0, first_large_ = 0;
@@ -683,9 +696,14 @@ class Workspace {
   Eigen::VectorXd z_;
 };
 
-void Workspace::gather(std::ptrdiff_t cell_id, int begin, int end, const unsigned char* wanted) {
+void Workspace::gather(int begin, int end, const unsigned char* wanted) {
   const GridMesh& g = sh_.g;
-  const int stamp = static_cast<int>(cell_id);
+  if (stamp_ == 65535) {  // every mark is of an earlier gathering: clear them and count again
+    std::fill(vstamp_.begin(), vstamp_.end(), std::uint16_t{0});
+    std::fill(fstamp_.begin(), fstamp_.end(), std::uint16_t{0});
+    stamp_ = 0;
+  }
+  const std::uint16_t stamp = ++stamp_;
   Vec3 lo = g.pts[begin], hi = lo;
   for (int k = begin; k < end; ++k) lo.minimize(g.pts[k]), hi.maximize(g.pts[k]);
   centre_ = 0.5 * (lo + hi);
@@ -728,8 +746,8 @@ void Workspace::gather(std::ptrdiff_t cell_id, int begin, int end, const unsigne
     local_faces_.resize(3 * most);
     int* __restrict lv = local_vertices_.data();
     int* __restrict lf = local_faces_.data();
-    int* __restrict vstamp = vstamp_.data();
-    int* __restrict fstamp = fstamp_.data();
+    std::uint16_t* __restrict vstamp = vstamp_.data();
+    std::uint16_t* __restrict fstamp = fstamp_.data();
     int* __restrict local = local_.data();
     const unsigned char* __restrict large_face = g.large.data();
     // first the new small faces in the order they are met (a face is met once from each of its
@@ -745,7 +763,7 @@ void Workspace::gather(std::ptrdiff_t cell_id, int begin, int end, const unsigne
         const int was = fstamp[f];
         const int is_new = static_cast<int>(was != stamp) & static_cast<int>(large_face[f] == 0);
         const int mask = -is_new;  // masks, so that the compiler keeps it free of branches
-        fstamp[f] = (stamp & mask) | (was & ~mask);
+        fstamp[f] = static_cast<std::uint16_t>((stamp & mask) | (was & ~mask));
         fresh[n_fresh] = f;
         n_fresh += static_cast<std::size_t>(is_new);
       }
@@ -1117,11 +1135,10 @@ std::vector<float> descriptor_rows(const Mesh& mesh, const DescribeOptions& opt,
     *samples = only ? static_cast<std::size_t>(nv - static_cast<std::size_t>(std::count(only->begin(), only->end(), 0)))
                     : nv;
   const std::vector<int>& order = grid.order();
-  const GridMesh g = grid_mesh(pts, tris, grid, large);
-  if (large.empty()) {  // the mesh-order copies serve the large faces only: 36 bytes a vertex less
-    std::vector<Vec3>().swap(pts);
-    std::vector<int>().swap(tris);
-  }
+  // the mesh-order copies serve the large faces only: 36 bytes a vertex less, the points before
+  // the grid-order mesh is made, the triangles as it is made (grid_mesh)
+  if (large.empty()) std::vector<Vec3>().swap(pts);
+  const GridMesh g = grid_mesh(nv, tris, grid, large);
   const Shared sh{mesh, pts, tris, normals, grid, bvh, g, tab, r, 1.0 / r, 2.0f / opt.grid, opt.no_hit_height};
 
   const int nm = tab.nm;
@@ -1137,7 +1154,7 @@ std::vector<float> descriptor_rows(const Mesh& mesh, const DescribeOptions& opt,
       const int begin = grid.cell_begin(cell_id), end = grid.cell_begin(cell_id + 1);
       if (begin == end) continue;
       if (!only || any_wanted(*only, order, begin, end)) {  // else the cell gathers nothing
-        ws.gather(cell_id, begin, end, only ? only->data() : nullptr);
+        ws.gather(begin, end, only ? only->data() : nullptr);
         for (int m = begin; m < end; ++m) {
           const int vi = order[m];
           if (only && !(*only)[static_cast<std::size_t>(vi)]) continue;  // its row stays 0
