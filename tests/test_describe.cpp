@@ -494,12 +494,15 @@ TEST_CASE("compaction keeps the passing elements in order, at every length and o
     }
 }
 
-TEST_CASE("past 65 535 gatherings in a thread (its 16-bit stamps start again), the bits of one") {
+TEST_CASE("past 65 535 gatherings in a thread (its 16-bit stamps start again), the rows computed alone") {
   // A row of 65 535 small triangles 3 R apart along x, each a grid cell of its own, then one more
   // triangle B just off the row's first, T0: the grid numbers cells x first, so B's cell comes
   // last. T0's gathering, the first, also meets B's vertices; on one thread B's gathering is the
   // 65 536th, whose stamp is the first's again, so it must not find T0's marks (they are cleared).
   // B's descriptor (T0 lies 0.3 R above B's plane, in its disk) must be the one it gets alone.
+  // (The layout leans on the point grid's numbering, x first, and its cells of R/4, widened until
+  // there are at most ~4 a point: 0.5625 R here, so that B's row is a row of cells of its own;
+  // leaving the clearing out fails 3 of these checks.)
   Mesh m;
   auto triangle = [&](const Vec3& a, double size) {
     const auto v0 = m.add_vertex(a), v1 = m.add_vertex(a + Vec3(size, 0, 0)), v2 = m.add_vertex(a + Vec3(0, size, 0));
