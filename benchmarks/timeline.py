@@ -18,6 +18,7 @@ The figures are the process's own: on a shared machine another process's load sh
 here. The program's stderr is not passed on; its exit code is printed and returned.
 """
 import argparse
+import bisect
 import os
 import re
 import subprocess
@@ -81,19 +82,23 @@ def main():
     reader.join()
     code = p.wait()
 
+    times = [s[0] for s in samples]
+
+    def cpu_at(t):
+        """CPU seconds at t: linear between samples; the last sample holds to the end."""
+        i = bisect.bisect_left(times, t)
+        if i >= len(samples):
+            return samples[-1][1]
+        if i == 0 or times[i] == t:
+            return samples[i][1]
+        (t0_, c0), (t1_, c1) = samples[i - 1][:2], samples[i][:2]
+        return c0 + (c1 - c0) * (t - t0_) / (t1_ - t0_)
+
     def busy(t_from, t_to):
         """Mean cores busy over [t_from, t_to] and the peak MiB, from the samples."""
-        def cpu_at(t):  # linear between samples; the last sample holds to the end
-            prev = samples[0]
-            for s in samples:
-                if s[0] >= t:
-                    if s[0] == prev[0]:
-                        return s[1]
-                    return prev[1] + (s[1] - prev[1]) * (t - prev[0]) / (s[0] - prev[0])
-                prev = s
-            return samples[-1][1]
         wall = t_to - t_from
-        peak = max([s[2] for s in samples if t_from <= s[0] <= t_to] or [0.0])
+        inside = samples[bisect.bisect_left(times, t_from):bisect.bisect_right(times, t_to)]
+        peak = max([s[2] for s in inside] or [0.0])
         return ((cpu_at(t_to) - cpu_at(t_from)) / wall if wall > 0 else 0.0), peak
 
     steps = [(t, l) for t, l in lines if not PROGRESS.search(l)]

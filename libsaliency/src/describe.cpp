@@ -460,11 +460,11 @@ double radius_of(const Mesh& mesh, const DescribeOptions& opt) {
 // sentinel); and cell_lut, row j column i at j (G + 1) + i: its disk cell, or -1.
 struct Tables {
   int G = 0, nc = 0, nm = 0;
-  Eigen::MatrixXd weights;
-  // the weights again with each column padded with zeros to 8 K rows, K = ceil(2 nm / 8), for
-  // moments_product_regs (when 2 nm <= 64; else empty, K = 0)
+  // the weights, column-major, each column padded with zeros to 8 K rows, K = ceil(2 nm / 8), for
+  // moments_product_regs when it is stamped for that K; else K = 0 and columns of 2 nm rows
+  // (moments_product)
   int K = 0;
-  std::vector<double> padded;
+  std::vector<double> weights;
   std::vector<int> row_first, row_last, row_cell, cell_lut;
 };
 
@@ -473,18 +473,16 @@ Tables make_tables(int grid, int order) {
   Tables t;
   const int nc = basis.n_cells(), nm = basis.n_moments(), G = grid;
   t.G = G, t.nc = nc, t.nm = nm;
-  t.weights.resize(2 * nm, nc);
+  const int k = (2 * nm + 7) / 8;  // 6 is no order's (MESHSAL_MOMENTS_REGS): the plain loop then
+  t.K = 2 * nm <= 64 && k != 6 ? k : 0;
+  const std::size_t column = t.K > 0 ? 8 * static_cast<std::size_t>(t.K) : 2 * static_cast<std::size_t>(nm);
+  t.weights.assign(column * nc, 0.0);
   for (int m = 0; m < nm; ++m)
     for (int c = 0; c < nc; ++c) {
-      t.weights(m, c) = basis.weight[static_cast<std::size_t>(m) * nc + c].real();
-      t.weights(nm + m, c) = basis.weight[static_cast<std::size_t>(m) * nc + c].imag();
+      const std::complex<double> w = basis.weight[static_cast<std::size_t>(m) * nc + c];
+      t.weights[c * column + m] = w.real();
+      t.weights[c * column + nm + m] = w.imag();
     }
-  if (2 * nm <= 64) {
-    t.K = (2 * nm + 7) / 8;
-    t.padded.assign(static_cast<std::size_t>(8 * t.K) * nc, 0.0);
-    for (int c = 0; c < nc; ++c)
-      for (int i = 0; i < 2 * nm; ++i) t.padded[static_cast<std::size_t>(c) * (8 * t.K) + i] = t.weights(i, c);
-  }
   t.row_first.assign(G + 1, G), t.row_last.assign(G + 1, -1), t.row_cell.assign(G + 1, 0);
   for (int c = nc - 1; c >= 0; --c) {
     const int j = basis.cell_index[c] / G, i = basis.cell_index[c] % G;
@@ -1026,17 +1024,17 @@ void Workspace::moments(float* dst) {
   for (int cell = 0; cell < nc; ++cell)
     height_d_[cell] = best_abs_[cell] == std::numeric_limits<float>::infinity() ? sh_.no_hit
                                                                                 : static_cast<double>(height_[cell]);
-  const double* h = height_d_.data();
+  const double *w = sh_.tab.weights.data(), *h = height_d_.data();
   double* z = z_.data();
   switch (sh_.tab.K) {
-    case 1: moments_product_1(2 * nm, nc, sh_.tab.padded.data(), h, z); break;
-    case 2: moments_product_2(2 * nm, nc, sh_.tab.padded.data(), h, z); break;
-    case 3: moments_product_3(2 * nm, nc, sh_.tab.padded.data(), h, z); break;
-    case 4: moments_product_4(2 * nm, nc, sh_.tab.padded.data(), h, z); break;
-    case 5: moments_product_5(2 * nm, nc, sh_.tab.padded.data(), h, z); break;
-    case 7: moments_product_7(2 * nm, nc, sh_.tab.padded.data(), h, z); break;
-    case 8: moments_product_8(2 * nm, nc, sh_.tab.padded.data(), h, z); break;
-    default: moments_product(2 * nm, nc, sh_.tab.weights.data(), h, acc_.data(), z);
+    case 1: moments_product_1(2 * nm, nc, w, h, z); break;
+    case 2: moments_product_2(2 * nm, nc, w, h, z); break;
+    case 3: moments_product_3(2 * nm, nc, w, h, z); break;
+    case 4: moments_product_4(2 * nm, nc, w, h, z); break;
+    case 5: moments_product_5(2 * nm, nc, w, h, z); break;
+    case 7: moments_product_7(2 * nm, nc, w, h, z); break;
+    case 8: moments_product_8(2 * nm, nc, w, h, z); break;
+    default: moments_product(2 * nm, nc, w, h, acc_.data(), z);
   }
   for (int m = 0; m < nm; ++m) dst[m] = static_cast<float>(std::hypot(z_[m], z_[nm + m]));
 }
